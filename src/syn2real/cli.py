@@ -1,0 +1,56 @@
+"""`syn2real <command> ...`: one command per pipeline stage plus a few tools.
+
+Each command lives in its own module under `syn2real.stages` and exposes `main(argv) -> int`; modules are
+imported lazily so `syn2real --help` stays fast and a broken optional dependency only affects its command.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+from syn2real.errors import UserError
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "generate": ("syn2real.stages.generate", "render an embedded-world preset into data/raw/<dataset>"),
+    "world_figure": ("syn2real.stages.world_figure", "grid of every preset x condition with its depth"),
+    "split": ("syn2real.stages.split", "build train/val/test index tables for one dataset"),
+    "pair": ("syn2real.stages.pair", "translate daytime training frames to synthetic night/rain (Phi_aug)"),
+    "train_day": ("syn2real.stages.train_day", "train the daytime Manydepth model (self-supervised)"),
+    "prior": ("syn2real.stages.prior", "daytime depth distribution Dist_day from the day model"),
+    "train_sa": ("syn2real.stages.train_sa", "synthetic adaptation (L_d, L_cv, L_T)"),
+    "train_ra": ("syn2real.stages.train_ra", "real adaptation (consistency reweighting, KL prior)"),
+    "evaluate": ("syn2real.stages.evaluate", "metrics per condition for one weights folder on one test set"),
+    "tables": ("syn2real.stages.tables", "the paper's tables and figures from our metrics"),
+    "predict": ("syn2real.stages.predict", "depth for your own images from a Manydepth-format folder"),
+    "params": ("syn2real.stages.params_tool", "validate params.yaml or switch it to a profile"),
+    "doctor": ("syn2real.stages.doctor", "versions, devices, dataset roots, DAG agreement"),
+}
+
+
+def _usage() -> str:
+    width = max(map(len, COMMANDS))
+    lines = ["usage: syn2real <command> [options]", "", "commands:"]
+    lines += [f"  {name:<{width}}  {help_}" for name, (_, help_) in COMMANDS.items()]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"syn2real: unknown command '{name}'.\n\n{_usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    try:
+        return int(module.main(rest) or 0)
+    except UserError as err:
+        print(f"syn2real {name}: error: {err}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

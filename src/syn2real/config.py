@@ -1,0 +1,367 @@
+"""`params.yaml` as frozen, typed dataclasses.
+
+Every section of `params.yaml` maps to one dataclass below. Parsing is strict: an unknown key, a missing key,
+a wrong type or an out-of-range value raises :class:`ParamsError` naming the dotted key and what is allowed,
+before any stage does work. Defaults live in `params.yaml` only; the dataclasses carry types and ranges.
+
+Range and choice constraints are declared with :func:`spec` in the field metadata::
+
+    lr: float = spec(gt=0)
+    mode: Literal["dot", "difference"]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from pathlib import Path
+from typing import Any, Literal, Mapping
+
+import yaml
+
+from syn2real.errors import UserError
+
+DATASETS = ("nuscenes", "robotcar", "drivingstereo")
+CONDITIONS = ("day", "night", "rain", "fog")
+
+
+class ParamsError(UserError, ValueError):
+    """A params file is missing, unreadable, or has a bad key or value."""
+
+
+def spec(*, ge: float | None = None, gt: float | None = None, le: float | None = None,
+         lt: float | None = None) -> Any:
+    """A dataclass field with numeric bounds (checked at parse time)."""
+    return dataclasses.field(metadata={"ge": ge, "gt": gt, "le": le, "lt": lt})
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Sections
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    dataset: Literal["nuscenes", "robotcar", "drivingstereo"]
+    variant: str
+
+
+@dataclasses.dataclass(frozen=True)
+class DagParams:
+    train_datasets: tuple[str, ...]
+    datasets: tuple[str, ...]
+    sa_runs: dict[str, RunSpec]
+    ra_runs: dict[str, RunSpec]
+
+
+@dataclasses.dataclass(frozen=True)
+class PresetParams:
+    style: Literal["boulevard", "terrace", "highway"]
+    scenes: int = spec(ge=1)
+    frames_per_scene: int = spec(ge=3)
+    height: int = spec(ge=16)
+    width: int = spec(ge=16)
+    hfov_deg: float = spec(gt=10, lt=170)
+    camera_height: float = spec(gt=0)
+    speed_mps: float = spec(ge=0)
+    stop_prob: float = spec(ge=0, le=1)
+    lidar_beams: int = spec(ge=1)
+    conditions: dict[str, float] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldParams:
+    seed: int
+    fps: float = spec(gt=0)
+    oracle_frames: int = spec(ge=0)
+    presets: dict[str, PresetParams] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class SplitFractions:
+    train: float = spec(ge=0, le=1)
+    val: float = spec(ge=0, le=1)
+    test: float = spec(ge=0, le=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class SplitParams:
+    seed: int
+    min_speed_mps: float = spec(ge=0)
+    fractions: dict[str, SplitFractions] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class DataParams:
+    source: Literal["procedural", "real"]
+    roots: dict[str, str]
+    height: int = spec(ge=16)
+    width: int = spec(ge=16)
+    num_scales: int = spec(ge=1, le=4)
+    jitter_p: float = spec(ge=0, le=1)
+    brightness: float = spec(ge=0)
+    contrast: float = spec(ge=0)
+    saturation: float = spec(ge=0)
+    hue: float = spec(ge=0, le=0.5)
+    flip_p: float = spec(ge=0, le=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class PairParams:
+    translator: Literal["classical", "learned", "external"]
+    seed: int
+    conditions: tuple[str, ...]
+    external_root: str
+    learned_epochs: int = spec(ge=1)
+    learned_size: int = spec(ge=16)
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelParams:
+    num_layers: Literal[18, 50]
+    pretrained_path: str | None
+    cost_volume_mode: Literal["dot", "difference"]
+    min_depth: float = spec(gt=0)
+    max_depth: float = spec(gt=0)
+    num_depth_bins: int = spec(ge=2)
+    min_depth_bin: float = spec(gt=0)
+    max_depth_bin: float = spec(gt=0)
+    hl_num_bins: int = spec(ge=2)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainParams:
+    seed: int
+    precision: Literal["fp32", "bf16", "fp16"]
+    channels_last: bool
+    compile: bool
+    batch_size: int = spec(ge=1)
+    devices: int = spec(ge=1)
+    num_workers: int = spec(ge=0)
+    lr: float = spec(gt=0)
+    step_size: int = spec(ge=1)
+    gamma: float = spec(gt=0, le=1)
+    log_every: int = spec(ge=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainDayParams:
+    consistency: bool
+    epochs: int = spec(ge=1)
+    lr: float = spec(gt=0)
+    ssim_weight: float = spec(ge=0, le=1)
+    smoothness_weight: float = spec(ge=0)
+    velocity_weight: float = spec(ge=0)
+    freeze_teacher_epoch: int = spec(ge=0)
+    static_camera_p: float = spec(ge=0, le=1)
+    zero_pose_p: float = spec(ge=0, le=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class PriorParams:
+    num_bins: int = spec(ge=2)
+    min_depth: float = spec(gt=0)
+    max_depth: float = spec(gt=0)
+    softness: float = spec(gt=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class SAVariant:
+    w_d: float = spec(ge=0)
+    w_cv: float = spec(ge=0)
+    w_T: float = spec(ge=0)
+    w_feat: float = spec(ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainSAParams:
+    cv_edge_mask: Literal["fixed", "official"]
+    epochs: int = spec(ge=1)
+    mix: dict[str, float] = dataclasses.field(default_factory=dict)
+    variants: dict[str, SAVariant] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class RAVariant:
+    reweight: bool
+    prior: Literal["none", "kl", "gan"]
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainRAParams:
+    init_from: str
+    denominator: Literal["paper", "code"]
+    kl_direction: Literal["paper", "code"]
+    epochs: int = spec(ge=1)
+    beta: float = spec(ge=0)
+    epsilon: float = spec(ge=0)
+    kl_weight: float = spec(ge=0)
+    gan_weight: float = spec(ge=0)
+    variants: dict[str, RAVariant] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluateParams:
+    protocol: Literal["md4all", "weatherdepth"]
+    min_depth: float = spec(gt=0)
+    caps: dict[str, float] = dataclasses.field(default_factory=dict)
+    clamp_max: float = spec(gt=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class TablesParams:
+    seeds: tuple[int, ...]
+
+
+SECTIONS: dict[str, type] = {
+    "dag": DagParams,
+    "world": WorldParams,
+    "split": SplitParams,
+    "data": DataParams,
+    "pair": PairParams,
+    "model": ModelParams,
+    "train": TrainParams,
+    "train_day": TrainDayParams,
+    "prior": PriorParams,
+    "train_sa": TrainSAParams,
+    "train_ra": TrainRAParams,
+    "evaluate": EvaluateParams,
+    "tables": TablesParams,
+}
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Parsing
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        return " | ".join(repr(a) for a in typing.get_args(tp))
+    return getattr(tp, "__name__", str(tp))
+
+
+def _check_bounds(value: float, meta: Mapping[str, Any], key: str) -> None:
+    checks = {"ge": (lambda v, b: v >= b, ">="), "gt": (lambda v, b: v > b, ">"),
+              "le": (lambda v, b: v <= b, "<="), "lt": (lambda v, b: v < b, "<")}
+    for name, (ok, sym) in checks.items():
+        bound = meta.get(name)
+        if bound is not None and not ok(value, bound):
+            raise ParamsError(f"params key '{key}' = {value!r} is out of range: it must be {sym} {bound}.")
+
+
+def _coerce(value: Any, tp: Any, key: str) -> Any:
+    """Check `value` against type `tp` (recursing into containers and dataclasses)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _coerce(value, inner[0], key)
+    if origin is Literal:
+        if value not in args:
+            raise ParamsError(f"params key '{key}' = {value!r} is not allowed; choose one of {_type_name(tp)}.")
+        return value
+    if dataclasses.is_dataclass(tp):
+        return parse_dataclass(tp, value, key)
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ParamsError(f"params key '{key}' must be a mapping, got {type(value).__name__}.")
+        return {str(k): _coerce(v, args[1], f"{key}.{k}") for k, v in value.items()}
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ParamsError(f"params key '{key}' must be a list, got {type(value).__name__}.")
+        return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+    if tp is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if tp is bool and not isinstance(value, bool):
+        raise ParamsError(f"params key '{key}' must be true or false, got {value!r}.")
+    if tp in (int, float) and isinstance(value, bool):
+        raise ParamsError(f"params key '{key}' must be a number, got {value!r}.")
+    if tp in (int, float, str) and not isinstance(value, tp):
+        raise ParamsError(f"params key '{key}' must be {tp.__name__}, got {value!r} ({type(value).__name__}).")
+    return value
+
+
+def parse_dataclass(cls: type, raw: Any, key: str) -> Any:
+    """Parse a mapping into dataclass `cls`, rejecting unknown and missing keys."""
+    if not isinstance(raw, dict):
+        raise ParamsError(f"params section '{key}' must be a mapping, got {type(raw).__name__}.")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    unknown = sorted(set(raw) - set(fields))
+    if unknown:
+        import difflib
+
+        hints_txt = []
+        for name in unknown:
+            close = difflib.get_close_matches(name, fields, n=1)
+            hints_txt.append(f"'{key}.{name}'" + (f" (did you mean '{key}.{close[0]}'?)" if close else ""))
+        raise ParamsError(f"unknown params key {', '.join(hints_txt)}; allowed keys in '{key}': "
+                          f"{', '.join(sorted(fields))}.")
+    missing = sorted(set(fields) - set(raw))
+    if missing:
+        raise ParamsError(f"params section '{key}' lacks {', '.join(repr(m) for m in missing)}; "
+                          f"add them to params.yaml (see the comments there).")
+    values = {}
+    for name, field in fields.items():
+        value = _coerce(raw[name], hints[name], f"{key}.{name}")
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            _check_bounds(value, field.metadata, f"{key}.{name}")
+        values[name] = value
+    return cls(**values)
+
+
+def deep_merge(base: dict, override: Mapping) -> dict:
+    """Return `base` with `override` merged in (mappings recursively, everything else replaced)."""
+    merged = dict(base)
+    for k, v in override.items():
+        merged[k] = deep_merge(merged[k], v) if isinstance(v, Mapping) and isinstance(merged.get(k), dict) else v
+    return merged
+
+
+def read_yaml(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise ParamsError(f"params file '{path}' does not exist; run from the repository root or pass --params.")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise ParamsError(f"params file '{path}' is not valid YAML: {err}") from err
+    if not isinstance(raw, dict):
+        raise ParamsError(f"params file '{path}' must hold a mapping of sections.")
+    return raw
+
+
+def validate_all(raw: Mapping[str, Any]) -> dict[str, Any]:
+    """Parse every section; unknown top-level sections are errors too."""
+    unknown = sorted(set(raw) - set(SECTIONS))
+    if unknown:
+        raise ParamsError(f"unknown params section(s) {unknown}; allowed: {sorted(SECTIONS)}.")
+    parsed = {name: parse_dataclass(cls, raw.get(name), name) for name, cls in SECTIONS.items()}
+    _cross_checks(parsed)
+    return parsed
+
+
+def _cross_checks(p: Mapping[str, Any]) -> None:
+    for name, run in {**p["dag"].sa_runs, **p["dag"].ra_runs}.items():
+        table = p["train_sa"].variants if name in p["dag"].sa_runs else p["train_ra"].variants
+        if run.variant not in table:
+            raise ParamsError(f"params key 'dag.*_runs.{name}.variant' = {run.variant!r} is not a defined "
+                              f"variant; choose one of {sorted(table)}.")
+    if p["train_ra"].init_from not in p["train_sa"].variants:
+        raise ParamsError(f"params key 'train_ra.init_from' = {p['train_ra'].init_from!r}; choose one of "
+                          f"{sorted(p['train_sa'].variants)}.")
+    for ds in p["dag"].datasets:
+        if ds not in DATASETS:
+            raise ParamsError(f"params key 'dag.datasets' names {ds!r}; choose from {list(DATASETS)}.")
+
+
+def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:
+    """Read and validate the whole params file; returns {section: dataclass}."""
+    return validate_all(read_yaml(path))
+
+
+def load_section(name: str, path: str | Path = "params.yaml") -> Any:
+    """Validate the whole file (so no typo anywhere goes unnoticed) and return one section."""
+    return load_params(path)[name]
