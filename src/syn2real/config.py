@@ -66,7 +66,7 @@ class PresetParams:
     speed_mps: float = spec(ge=0)
     stop_prob: float = spec(ge=0, le=1)
     lidar_beams: int = spec(ge=1)
-    conditions: dict[str, float] = dataclasses.field(default_factory=dict)
+    conditions: dict[str, float]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,7 +74,7 @@ class WorldParams:
     seed: int
     fps: float = spec(gt=0)
     oracle_frames: int = spec(ge=0)
-    presets: dict[str, PresetParams] = dataclasses.field(default_factory=dict)
+    presets: dict[str, PresetParams]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,7 +88,7 @@ class SplitFractions:
 class SplitParams:
     seed: int
     min_speed_mps: float = spec(ge=0)
-    fractions: dict[str, SplitFractions] = dataclasses.field(default_factory=dict)
+    fractions: dict[str, SplitFractions]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -177,8 +177,8 @@ class SAVariant:
 class TrainSAParams:
     cv_edge_mask: Literal["fixed", "official"]
     epochs: int = spec(ge=1)
-    mix: dict[str, float] = dataclasses.field(default_factory=dict)
-    variants: dict[str, SAVariant] = dataclasses.field(default_factory=dict)
+    mix: dict[str, float]
+    variants: dict[str, SAVariant]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,14 +197,14 @@ class TrainRAParams:
     epsilon: float = spec(ge=0)
     kl_weight: float = spec(ge=0)
     gan_weight: float = spec(ge=0)
-    variants: dict[str, RAVariant] = dataclasses.field(default_factory=dict)
+    variants: dict[str, RAVariant]
 
 
 @dataclasses.dataclass(frozen=True)
 class EvaluateParams:
     protocol: Literal["md4all", "weatherdepth"]
     min_depth: float = spec(gt=0)
-    caps: dict[str, float] = dataclasses.field(default_factory=dict)
+    caps: dict[str, float]
     clamp_max: float = spec(gt=0)
 
 
