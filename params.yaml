@@ -25,13 +25,42 @@ dag:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
     nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan}
     robotcar-ra-full: {dataset: robotcar, variant: ra-full}
+  # Evaluations: <test>-<models>-<run>-<frames>; frames = single (both inputs the same frame) | multi (-1, 0)
+  # | mono (the mono teacher network). Test sets: nuscenes val, robotcar test, drivingstereo test (zero-shot).
+  evals:
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
+    nuscenes-nuscenes-day-single: {test: nuscenes, split: val, models: nuscenes, run: day, frames: single}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
+    nuscenes-nuscenes-sa-ld-single: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: single}
+    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: multi}
+    nuscenes-nuscenes-sa-feat-single: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: single}
+    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: multi}
+    nuscenes-nuscenes-sa-cv-single: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: single}
+    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: multi}
+    nuscenes-nuscenes-ra-plain-single: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: single}
+    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: multi}
+    nuscenes-nuscenes-ra-cr-single: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: single}
+    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: multi}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
+    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: multi}
+    nuscenes-nuscenes-ra-gan-single: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: single}
+    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: multi}
+    robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono}
+    robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single}
+    robotcar-robotcar-sa-ld-single: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single}
+    robotcar-robotcar-sa-cv-single: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single}
+    robotcar-robotcar-ra-full-single: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single}
+    drivingstereo-nuscenes-day-single: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single}
+    drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single}
+    drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single}
+    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single}
 
 # Stage `generate`: the embedded procedural driving world (ignored when data.source is `real`).
 world:
   seed: 0                      # master seed; same seed and params => byte-identical files
   fps: 12.0                    # camera frame rate (nuScenes sweeps are ~12 Hz)
   oracle_frames: 6             # frames per preset re-rendered under every condition (figures/tests only)
-  presets:
+  presets:                     # one entry per dataset preset (names as in dag.datasets)
     nuscenes:                  # nuScenes-like: Boston/Singapore-style boulevard, day / rain / night
       style: boulevard         # town style: boulevard | terrace | highway
       scenes: 24               # number of driving sequences
@@ -129,6 +158,7 @@ train:
   step_size: 5                 # StepLR period in epochs (authors: 5)
   gamma: 0.5                   # StepLR factor (authors: 0.5)
   log_every: 10                # steps between curve rows
+  checkpoint_every: 25         # steps between resume states in .cache/train/ (also every epoch and on SIGTERM)
 
 # Stage `train_day`: Manydepth with its mono teacher, self-supervised on daytime video.
 train_day:
@@ -175,12 +205,19 @@ train_ra:
     ra-full: {reweight: true, prior: kl}       # CR + KL structure prior: the paper's method
     ra-gan: {reweight: true, prior: gan}       # CR + depth-map discriminator (supplement)
 
-# Stage `evaluate`: metrics per condition.
+# Stage `evaluate`: metrics per condition (raw metric-scale as primary, per-image median scaling as second mode).
 evaluate:
-  min_depth: 0.1               # valid ground truth > min_depth
+  min_depth: 0.1               # valid ground truth > min_depth; predictions clamped to >= min_depth
   caps: {nuscenes: 80.0, robotcar: 50.0, drivingstereo: 80.0}   # valid ground truth < cap (per dataset)
-  clamp_max: 80.0              # predictions clamped to [min_depth, clamp_max]
-  protocol: md4all             # md4all (metric scale) | weatherdepth (DrivingStereo: median scaling, [1e-3, 80])
+  clamp_max: 80.0              # predictions clamped to [min_depth, clamp_max] (authors: 80 on RobotCar too)
+  # per test set: md4all (0.1 < gt < cap, clamp [min_depth, clamp_max]) | weatherdepth (gt > 0, no cap,
+  # always median-scaled, clamp [1e-3, 80]: WeatherDepth's DrivingStereo script, used for the paper's Table 3)
+  protocols: {nuscenes: md4all, robotcar: md4all, drivingstereo: weatherdepth}
+  batch_size: 16               # inference batch (no augmentation, no flip TTA)
+  num_workers: 0               # DataLoader workers for evaluation
+  precision: fp32              # fp32 | bf16 autocast for the networks (metrics are always float64)
+  channels_last: false         # NHWC memory format for the networks (pairs well with bf16 on CPU)
+  figure_samples: 2            # per condition: input, GT and prediction kept in <out>.samples.npz (Fig. 4)
 
 # Stage `tables`: the paper's tables from our metrics, with the published numbers beside them.
 tables:

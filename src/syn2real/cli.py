@@ -6,8 +6,13 @@ imported lazily so `syn2real --help` stays fast and a broken optional dependency
 
 from __future__ import annotations
 
+import datetime
+import fcntl
 import importlib
+import os
 import sys
+import time
+from pathlib import Path
 
 from syn2real.errors import UserError
 
@@ -45,11 +50,36 @@ def main(argv: list[str] | None = None) -> int:
         print(f"syn2real: unknown command '{name}'.\n\n{_usage()}", file=sys.stderr)
         return 2
     module = importlib.import_module(COMMANDS[name][0])
+    start = time.perf_counter()
     try:
-        return int(module.main(rest) or 0)
+        code = int(module.main(rest) or 0)
     except UserError as err:
         print(f"syn2real {name}: error: {err}", file=sys.stderr)
-        return 1
+        code = 1
+    if name in PIPELINE_STAGES:
+        log_stage_time(name, rest, time.perf_counter() - start, code)
+    return code
+
+
+PIPELINE_STAGES = frozenset(COMMANDS) - {"predict", "params", "doctor"}
+STAGE_TIMES = Path("reports/benchmarks/stage_times.tsv")
+
+
+def log_stage_time(name: str, argv: list[str], seconds: float, code: int) -> None:
+    """Append one row per stage run (not a pipeline output: a log both runners share, under a lock)."""
+    if os.environ.get("SYN2REAL_NO_STAGE_LOG"):
+        return
+    try:
+        STAGE_TIMES.parent.mkdir(parents=True, exist_ok=True)
+        with open(STAGE_TIMES, "a") as log:
+            fcntl.flock(log, fcntl.LOCK_EX)
+            if log.tell() == 0:
+                log.write("finished_utc\tstage\ttarget\twall_s\texit_code\n")
+            target = next((argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--out"), "")
+            stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+            log.write(f"{stamp}\t{name}\t{target}\t{seconds:.2f}\t{code}\n")
+    except OSError:
+        pass  # timing is a convenience; never fail a stage because the log is not writable
 
 
 if __name__ == "__main__":

@@ -47,11 +47,21 @@ class RunSpec:
 
 
 @dataclasses.dataclass(frozen=True)
+class EvalSpec:
+    test: Literal["nuscenes", "robotcar", "drivingstereo"]
+    split: Literal["train", "val", "test"]
+    models: Literal["nuscenes", "robotcar", "drivingstereo"]
+    run: str
+    frames: Literal["single", "multi", "mono"]
+
+
+@dataclasses.dataclass(frozen=True)
 class DagParams:
     train_datasets: tuple[str, ...]
     datasets: tuple[str, ...]
     sa_runs: dict[str, RunSpec]
     ra_runs: dict[str, RunSpec]
+    evals: dict[str, EvalSpec]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,6 +152,7 @@ class TrainParams:
     step_size: int = spec(ge=1)
     gamma: float = spec(gt=0, le=1)
     log_every: int = spec(ge=1)
+    checkpoint_every: int = spec(ge=1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -202,10 +213,15 @@ class TrainRAParams:
 
 @dataclasses.dataclass(frozen=True)
 class EvaluateParams:
-    protocol: Literal["md4all", "weatherdepth"]
+    protocols: dict[str, Literal["md4all", "weatherdepth"]]
+    precision: Literal["fp32", "bf16"]
+    channels_last: bool
     min_depth: float = spec(gt=0)
     caps: dict[str, float]
     clamp_max: float = spec(gt=0)
+    batch_size: int = spec(ge=1)
+    num_workers: int = spec(ge=0)
+    figure_samples: int = spec(ge=0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -312,11 +328,21 @@ def parse_dataclass(cls: type, raw: Any, key: str) -> Any:
     return cls(**values)
 
 
-def deep_merge(base: dict, override: Mapping) -> dict:
-    """Return `base` with `override` merged in (mappings recursively, everything else replaced)."""
+# Run tables a profile replaces whole: merging them key by key could only ever add runs, never drop one.
+REPLACED_WHOLE = frozenset({"dag.sa_runs", "dag.ra_runs", "dag.evals"})
+
+
+def merges_recursively(path: str, new: Any, old: Any) -> bool:
+    return isinstance(new, Mapping) and isinstance(old, Mapping) and path not in REPLACED_WHOLE
+
+
+def deep_merge(base: dict, override: Mapping, _path: str = "") -> dict:
+    """Return `base` with `override` merged in: mappings recursively (except the run tables in
+    `REPLACED_WHOLE`), everything else replaced."""
     merged = dict(base)
     for k, v in override.items():
-        merged[k] = deep_merge(merged[k], v) if isinstance(v, Mapping) and isinstance(merged.get(k), dict) else v
+        path = f"{_path}.{k}" if _path else str(k)
+        merged[k] = deep_merge(merged[k], v, path) if merges_recursively(path, v, merged.get(k)) else v
     return merged
 
 
@@ -349,6 +375,11 @@ def _cross_checks(p: Mapping[str, Any]) -> None:
         if run.variant not in table:
             raise ParamsError(f"params key 'dag.*_runs.{name}.variant' = {run.variant!r} is not a defined "
                               f"variant; choose one of {sorted(table)}.")
+    trained = {"day"} | {r.variant for r in {**p["dag"].sa_runs, **p["dag"].ra_runs}.values()}
+    for name, ev in p["dag"].evals.items():
+        if ev.run not in trained:
+            raise ParamsError(f"params key 'dag.evals.{name}.run' = {ev.run!r} is not a trained run; choose one "
+                              f"of {sorted(trained)}.")
     if p["train_ra"].init_from not in p["train_sa"].variants:
         raise ParamsError(f"params key 'train_ra.init_from' = {p['train_ra'].init_from!r}; choose one of "
                           f"{sorted(p['train_sa'].variants)}.")

@@ -1,0 +1,219 @@
+# The syn2real DAG for DVC. The Snakefile (workflow/rules/*.smk) declares the same stages with the same
+# commands, deps, outs and params keys; tests/test_dag_parity.py fails on any drift. Run lists come from the
+# `dag:` section of params.yaml. Commands and artifacts are described in docs/contracts.md.
+
+stages:
+  generate:
+    foreach: ${dag.datasets}
+    do:
+      cmd: syn2real generate --dataset ${item} --out data/raw/${item}
+      deps:
+        - src/syn2real/world
+        - src/syn2real/stages/generate.py
+      params:
+        - world.seed
+        - world.fps
+        - world.oracle_frames
+        - world.presets.${item}
+        - data.source
+        - data.roots.${item}
+      outs:
+        - data/raw/${item}
+
+  world_figure:
+    cmd: syn2real world_figure --raw data/raw --out reports/figures/world_samples.png
+    deps:
+      - data/raw
+      - src/syn2real/stages/world_figure.py
+    outs:
+      - reports/figures/world_samples.png
+
+  split:
+    foreach: ${dag.datasets}
+    do:
+      cmd: syn2real split --dataset ${item} --raw data/raw/${item} --out data/index/${item}
+      deps:
+        - data/raw/${item}
+        - src/syn2real/data
+        - src/syn2real/stages/split.py
+      params:
+        - split.seed
+        - split.min_speed_mps
+        - split.fractions.${item}
+        - data.source
+      outs:
+        - data/index/${item}
+
+  pair:
+    foreach: ${dag.train_datasets}
+    do:
+      cmd: syn2real pair --dataset ${item} --index data/index/${item} --out data/paired/${item}
+      deps:
+        - data/raw/${item}
+        - data/index/${item}
+        - src/syn2real/augment
+        - src/syn2real/stages/pair.py
+      params:
+        - pair
+        - data.height
+        - data.width
+      outs:
+        - data/paired/${item}
+
+  train_day:
+    foreach: ${dag.train_datasets}
+    do:
+      cmd: syn2real train_day --dataset ${item} --index data/index/${item} --out models/${item}/day
+      deps:
+        - data/raw/${item}
+        - data/index/${item}
+        - src/syn2real/models
+        - src/syn2real/losses
+        - src/syn2real/train
+        - src/syn2real/data
+        - src/syn2real/geometry.py
+        - src/syn2real/stages/train_day.py
+      params:
+        - model
+        - train
+        - train_day
+        - data
+      outs:
+        - models/${item}/day
+      plots:
+        - reports/plots/${item}/day.tsv:
+            cache: false
+            x: step
+
+  train_sa:
+    foreach: ${dag.sa_runs}
+    do:
+      cmd: >-
+        syn2real train_sa --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
+        --paired data/paired/${item.dataset} --day models/${item.dataset}/day --out models/${item.dataset}/${item.variant}
+      deps:
+        - data/raw/${item.dataset}
+        - data/index/${item.dataset}
+        - data/paired/${item.dataset}
+        - models/${item.dataset}/day
+        - src/syn2real/models
+        - src/syn2real/losses
+        - src/syn2real/train
+        - src/syn2real/data
+        - src/syn2real/geometry.py
+        - src/syn2real/stages/train_sa.py
+      params:
+        - model
+        - train
+        - data
+        - train_sa.epochs
+        - train_sa.mix
+        - train_sa.cv_edge_mask
+        - train_sa.variants.${item.variant}
+      outs:
+        - models/${item.dataset}/${item.variant}
+      plots:
+        - reports/plots/${item.dataset}/${item.variant}.tsv:
+            cache: false
+            x: step
+
+  prior:
+    foreach: ${dag.train_datasets}
+    do:
+      cmd: >-
+        syn2real prior --dataset ${item} --index data/index/${item} --day models/${item}/day
+        --sa models/${item}/${train_ra.init_from} --out data/prior/${item}
+        --figure reports/figures/depth_distributions_${item}.png
+      deps:
+        - data/raw/${item}
+        - data/index/${item}
+        - models/${item}/day
+        - models/${item}/${train_ra.init_from}
+        - src/syn2real/losses
+        - src/syn2real/stages/prior.py
+      params:
+        - prior
+        - data
+      outs:
+        - data/prior/${item}
+        - reports/figures/depth_distributions_${item}.png
+
+  train_ra:
+    foreach: ${dag.ra_runs}
+    do:
+      cmd: >-
+        syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
+        --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}
+        --prior data/prior/${item.dataset}/dist_day.tsv --out models/${item.dataset}/${item.variant}
+      deps:
+        - data/raw/${item.dataset}
+        - data/index/${item.dataset}
+        - models/${item.dataset}/day
+        - models/${item.dataset}/${train_ra.init_from}
+        - data/prior/${item.dataset}
+        - src/syn2real/models
+        - src/syn2real/losses
+        - src/syn2real/train
+        - src/syn2real/data
+        - src/syn2real/geometry.py
+        - src/syn2real/stages/train_ra.py
+      params:
+        - model
+        - train
+        - data
+        - train_ra.epochs
+        - train_ra.init_from
+        - train_ra.beta
+        - train_ra.epsilon
+        - train_ra.denominator
+        - train_ra.kl_weight
+        - train_ra.kl_direction
+        - train_ra.gan_weight
+        - train_ra.variants.${item.variant}
+      outs:
+        - models/${item.dataset}/${item.variant}
+      plots:
+        - reports/plots/${item.dataset}/${item.variant}.tsv:
+            cache: false
+            x: step
+
+  evaluate:
+    foreach: ${dag.evals}
+    do:
+      cmd: >-
+        syn2real evaluate --test ${item.test} --split ${item.split} --weights models/${item.models}/${item.run}
+        --frames ${item.frames} --out reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.json
+      deps:
+        - data/raw/${item.test}
+        - data/index/${item.test}
+        - models/${item.models}/${item.run}
+        - src/syn2real/evaluation
+        - src/syn2real/stages/evaluate.py
+      params:
+        - evaluate.min_depth
+        - evaluate.caps.${item.test}
+        - evaluate.clamp_max
+        - evaluate.protocols.${item.test}
+        - evaluate.batch_size
+        - evaluate.precision
+        - evaluate.channels_last
+        - evaluate.figure_samples
+        - data.height
+        - data.width
+      metrics:
+        - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.json:
+            cache: false
+      outs:
+        - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.tsv
+
+  tables:
+    cmd: syn2real tables --metrics reports/metrics --out reports/tables
+    deps:
+      - reports/metrics
+      - src/syn2real/report
+      - src/syn2real/stages/tables.py
+    params:
+      - tables
+      - dag
+    outs:
+      - reports/tables

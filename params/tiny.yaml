@@ -1,0 +1,40 @@
+# Tiny profile: every stage of the whole DAG in seconds, for tests and smoke runs.
+#   syn2real params use params/tiny.yaml
+# Merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+dag:
+  train_datasets: [nuscenes]
+  datasets: [nuscenes, drivingstereo]
+  sa_runs:
+    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}
+  ra_runs:
+    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
+  evals:
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
+    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single}
+world:
+  oracle_frames: 2
+  presets:
+    nuscenes: {scenes: 4, frames_per_scene: 6, height: 48, width: 144, conditions: {day: 0.5, rain: 0.25, night: 0.25}}
+    robotcar: {scenes: 2, frames_per_scene: 5, height: 48, width: 144}
+    drivingstereo: {scenes: 2, frames_per_scene: 4, height: 48, width: 144}
+split:
+  fractions:
+    nuscenes: {train: 0.5, val: 0.5, test: 0.0}
+data:
+  height: 32
+  width: 96
+model:
+  num_depth_bins: 8
+  hl_num_bins: 4
+train:
+  batch_size: 2
+  log_every: 1
+train_day:
+  epochs: 1
+  freeze_teacher_epoch: 1
+train_sa:
+  epochs: 1
+train_ra:
+  epochs: 1

@@ -1,0 +1,81 @@
+"""Per-image metric rows -> per-condition means (the metrics JSON of docs/contracts.md).
+
+Each image is one row: ``condition`` plus the raw metrics (``abs_rel`` ...) and the median-scaled ones
+(``abs_rel_median`` ...). Condition groups follow md4all: an image counts in every group that is a part of its
+label (``night-rain`` counts in ``night`` and in ``rain``), so groups may overlap; ``all`` holds every image.
+Means are over images (each image weighs the same), not over pixels.
+"""
+
+from __future__ import annotations
+
+from typing import Iterable, Mapping, Sequence
+
+from syn2real.config import CONDITIONS
+from syn2real.evaluation.metrics import METRIC_NAMES
+
+MEDIAN_SUFFIX = "_median"
+
+
+def condition_groups(label: str) -> list[str]:
+    """The condition groups an image with this label belongs to (``day-rain`` -> ``[day, rain]``)."""
+    return [part for part in label.split("-") if part]
+
+
+def _group_order(groups: Iterable[str]) -> list[str]:
+    known = [c for c in CONDITIONS if c in groups]
+    return known + sorted(set(groups) - set(known))
+
+
+def mean_metrics(rows: Sequence[Mapping[str, float]], suffix: str = "") -> dict[str, float]:
+    """Mean of each metric over rows (images) plus ``count``.
+
+    Args:
+        rows: per-image rows holding ``<metric><suffix>`` for every metric name.
+        suffix: ``""`` for raw metrics, ``"_median"`` for median-scaled ones.
+
+    Returns:
+        ``{metric: mean, ..., "count": len(rows)}``.
+    """
+    out: dict[str, float] = {m: sum(float(r[m + suffix]) for r in rows) / len(rows) for m in METRIC_NAMES}
+    out["count"] = len(rows)
+    return out
+
+
+def aggregate_rows(rows: Sequence[Mapping[str, float | str]]) -> dict:
+    """Per-condition and overall means, raw and median-scaled.
+
+    Args:
+        rows: per-image rows (``condition``, raw metrics, ``*_median`` metrics). Must be non-empty.
+
+    Returns:
+        ``{cond: {...}, "all": {...}, "median_scaled": {cond: {...}, "all": {...}}}``, conditions in the order
+        day, night, rain, fog (then any others).
+    """
+    if not rows:
+        raise ValueError("no per-image rows to aggregate")
+    members: dict[str, list] = {}
+    for row in rows:
+        for group in condition_groups(str(row["condition"])):
+            members.setdefault(group, []).append(row)
+    order = _group_order(members)
+    result: dict = {g: mean_metrics(members[g]) for g in order}
+    result["all"] = mean_metrics(rows)
+    median = {g: mean_metrics(members[g], MEDIAN_SUFFIX) for g in order}
+    median["all"] = mean_metrics(rows, MEDIAN_SUFFIX)
+    result["median_scaled"] = median
+    return result
+
+
+def format_table(metrics: Mapping, title: str = "") -> str:
+    """A plain-text table of one metrics dict (raw and median-scaled blocks) for the terminal."""
+    header = f"{'condition':<10} {'count':>6} " + " ".join(f"{m:>8}" for m in METRIC_NAMES)
+    lines = [title] if title else []
+    for block_name, block in (("raw (metric scale)", metrics),
+                              ("median-scaled", metrics.get("median_scaled", {}))):
+        lines += [f"-- {block_name}", header]
+        for cond, vals in block.items():
+            if cond == "median_scaled":
+                continue
+            cells = " ".join(f"{vals[m]:8.4f}" for m in METRIC_NAMES)
+            lines.append(f"{cond:<10} {int(vals['count']):>6} {cells}")
+    return "\n".join(lines)

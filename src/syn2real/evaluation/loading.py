@@ -1,0 +1,47 @@
+"""Adapters from evaluation to the model and data packages (weights folder -> model, index -> batches)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from syn2real.errors import UserError
+
+
+def load_model(weights: str | Path, params: dict, device: torch.device, *, channels_last: bool = False) -> Any:
+    """Load any Manydepth-format weights folder (architecture inferred from its files) in eval mode.
+
+    Args:
+        weights: folder with encoder.pth, depth.pth, pose_encoder.pth, pose.pth (+ mono_*.pth).
+        params: validated params (``model`` section gives what the files do not say).
+        device: inference device.
+        channels_last: convert the networks to NHWC.
+
+    Raises:
+        UserError: folder missing, or files that do not match a known architecture (from the loader).
+    """
+    from syn2real.models import load_weights_folder
+
+    folder = Path(weights)
+    if not folder.is_dir():
+        raise UserError(f"weights folder '{folder}' does not exist; train it first (e.g. `dvc repro`) or pass "
+                        f"the path of a Manydepth-format folder to --weights.")
+    model = load_weights_folder(folder, params["model"])
+    model = model.to(device).eval()
+    if channels_last:
+        model = model.to(memory_format=torch.channels_last)
+    return model
+
+
+def make_loader(index_dir: str | Path, split: str, frames: str, params: dict, batch_size: int,
+                num_workers: int) -> torch.utils.data.DataLoader:
+    """Unaugmented, ordered batches of one split (frame -1 loaded only for multi-frame)."""
+    from syn2real.data.dataset import DepthDataset
+
+    frame_ids = (0, -1) if frames == "multi" else (0,)
+    dataset = DepthDataset(index_dir, split, params["data"], frame_ids=frame_ids, num_scales=1,
+                           augment=False)
+    return torch.utils.data.DataLoader(dataset, batch_size=batch_size, shuffle=False, drop_last=False,
+                                       num_workers=num_workers)

@@ -1,0 +1,190 @@
+"""Differentiable depth histogram and the KL structure prior (paper Eq. 10-13, supplementary §2).
+
+P(n) = mean_x σ((D(x) - b_n + L/2) / a) - σ((D(x) - b_n - L/2) / a): the integral over bin n of a
+kernel density estimate whose kernel is σ'(x) = σ(x)σ(-x). The authors' loop over bins kept 2 sigmoid maps
+of every pixel alive per bin for backward (several GB at batch 12); here one autograd function computes all
+bins in pixel chunks and recomputes the sigmoids in backward, so memory stays at one chunk whatever the
+number of bins and pixels.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+from torch import Tensor
+from torch.autograd.function import once_differentiable
+
+from syn2real.errors import UserError
+
+NUM_BINS = 100  # paper N
+D_MIN = 3.5  # paper d_min (m)
+D_MAX = 80.0  # paper d_max (m)
+SOFTNESS = 1 / 20  # paper a = L / 20
+MAX_ELEMENTS = 2**22  # sigmoid values held at once (x 4 bytes): the chunk size of the histogram
+KL_EPS = 1e-7  # floor inside the logarithms (the code adds 1e-7 before normalising)
+# The authors' code (official-implementation.md §2): centres linspace(d_min, d_max, K), width and bandwidth.
+OFFICIAL_NUSCENES = {"num_centers": 257, "bin_width": 76.5 / 256, "softness": 1 / 2}
+OFFICIAL_ROBOTCAR = {"num_centers": 101, "bin_width": 76.5 / 101, "softness": 1 / 10}
+
+
+def _pixel_chunks(num_pixels: int, num_edges: int, max_elements: int) -> range:
+    step = max(1, max_elements // max(1, num_edges))
+    return range(0, num_pixels, step)
+
+
+class _MeanSigmoid(torch.autograd.Function):
+    """S_j = mean_x σ((x - e_j) / a) for every edge e_j, in float64, chunked over pixels."""
+
+    @staticmethod
+    def forward(ctx, x: Tensor, edges: Tensor, bandwidth: float, max_elements: int) -> Tensor:
+        sums = torch.zeros(edges.numel(), dtype=torch.float64, device=x.device)
+        chunks = _pixel_chunks(x.numel(), edges.numel(), max_elements)
+        for start in chunks:
+            part = x[start : start + chunks.step]
+            sums += torch.sigmoid((part[None, :] - edges[:, None]) / bandwidth).sum(1, dtype=torch.float64)
+        ctx.save_for_backward(x, edges)
+        ctx.bandwidth, ctx.max_elements = bandwidth, max_elements
+        return sums / x.numel()
+
+    @staticmethod
+    @once_differentiable
+    def backward(ctx, grad_out: Tensor) -> tuple[Tensor | None, None, None, None]:
+        x, edges = ctx.saved_tensors
+        weights = (grad_out / (x.numel() * ctx.bandwidth)).to(x.dtype)
+        grad_x = torch.empty_like(x)
+        chunks = _pixel_chunks(x.numel(), edges.numel(), ctx.max_elements)
+        for start in chunks:
+            part = x[start : start + chunks.step]
+            s = torch.sigmoid((part[None, :] - edges[:, None]) / ctx.bandwidth)
+            grad_x[start : start + chunks.step] = weights @ (s * (1 - s))
+        return grad_x, None, None, None
+
+
+def _work_dtype(depth: Tensor) -> torch.dtype:
+    # Sigmoids of (D - e) / a need float32 at least: bf16 cannot resolve a = L/20 at 80 m.
+    return torch.promote_types(depth.dtype, torch.float32)
+
+
+def _flat_pixels(depth: Tensor) -> Tensor:
+    return depth.reshape(-1).to(_work_dtype(depth))
+
+
+def _mean_sigmoid(depth: Tensor, edges: Tensor, bandwidth: float, max_elements: int) -> Tensor:
+    x = _flat_pixels(depth)
+    if x.numel() == 0:
+        raise UserError("soft histogram of an empty depth map; check the batch and the valid-pixel mask.")
+    return _MeanSigmoid.apply(x, edges.to(x), bandwidth, max_elements)
+
+
+def bin_centers(
+    num_bins: int = NUM_BINS, d_min: float = D_MIN, d_max: float = D_MAX,
+    device: torch.device | None = None, dtype: torch.dtype = torch.float32,
+) -> Tensor:
+    """Bin centres b_n = d_min + L (n + 1/2), n = 0..N-1, with L = (d_max - d_min) / N.
+
+    Returns:
+        Centres, (N,).
+    """
+    width = (d_max - d_min) / num_bins
+    return d_min + width * (torch.arange(num_bins, device=device, dtype=dtype) + 0.5)
+
+
+def soft_histogram(
+    depth: Tensor, num_bins: int = NUM_BINS, d_min: float = D_MIN, d_max: float = D_MAX,
+    softness: float = SOFTNESS, max_elements: int = MAX_ELEMENTS,
+) -> Tensor:
+    """Differentiable histogram P(n) of all pixels of `depth` pooled together (paper Eq. 10).
+
+    Args:
+        depth: depth maps of any shape, e.g. (B, 1, H, W); the whole batch gives one histogram.
+        num_bins: N.
+        d_min: lower end of the first bin.
+        d_max: upper end of the last bin.
+        softness: bandwidth a as a fraction of the bin length L (paper 1/20); smaller is closer to hard.
+        max_elements: sigmoid values computed at once (memory bound, not a result-changing setting).
+
+    Returns:
+        P, (N,), float64 accumulated then cast to the promoted input dtype; sums to the share of pixels
+        inside [d_min, d_max] (~1 when all are inside). Not renormalised, as the paper writes it.
+    """
+    width = (d_max - d_min) / num_bins
+    edges = d_min + width * torch.arange(num_bins + 1, device=depth.device, dtype=torch.float64)
+    s = _mean_sigmoid(depth, edges, softness * width, max_elements)
+    return (s[:-1] - s[1:]).to(_work_dtype(depth))
+
+
+def official_histogram(
+    depth: Tensor, num_centers: int = 257, d_min: float = D_MIN, d_max: float = D_MAX,
+    bin_width: float = 76.5 / 256, softness: float = 1 / 2, eps: float = KL_EPS,
+    max_elements: int = MAX_ELEMENTS,
+) -> Tensor:
+    """The authors' histogram: centres linspace(d_min, d_max, K), h = (Σ kernel + eps) / pixels, h /= Σ h.
+
+    It differs from `soft_histogram` in the bins (the end centres sit on d_min and d_max; on RobotCar the
+    width is not the centre spacing) and in the renormalisation, which hands the mass of pixels outside
+    the range to the bins inside. Presets: `OFFICIAL_NUSCENES`, `OFFICIAL_ROBOTCAR`.
+
+    Args:
+        depth: depth maps of any shape; pooled.
+        num_centers: K.
+        d_min: first centre.
+        d_max: last centre.
+        bin_width: L.
+        softness: bandwidth τ as a fraction of L.
+        eps: added to every bin's pixel sum before normalising.
+        max_elements: chunk size (memory only).
+
+    Returns:
+        Probabilities, (K,), summing to 1.
+    """
+    centers = torch.linspace(d_min, d_max, num_centers, device=depth.device, dtype=torch.float64)
+    edges = torch.cat([centers - bin_width / 2, centers + bin_width / 2])
+    s = _mean_sigmoid(depth, edges, softness * bin_width, max_elements)
+    h = s[:num_centers] - s[num_centers:] + eps / depth.numel()
+    return (h / h.sum()).to(_work_dtype(depth))
+
+
+def hard_histogram(depth: Tensor, num_bins: int = NUM_BINS, d_min: float = D_MIN, d_max: float = D_MAX) -> Tensor:
+    """Share of all pixels in each of N equal bins over [d_min, d_max] (d_max falls in the last bin).
+
+    Args:
+        depth: depth maps of any shape; pooled.
+
+    Returns:
+        Shares, (N,), same normalisation as `soft_histogram` (pixels outside the range count in the
+        denominator only). No gradient.
+    """
+    x = _flat_pixels(depth.detach())
+    index = torch.floor((x - d_min) / ((d_max - d_min) / num_bins)).long()
+    index = torch.where(x == d_max, num_bins - 1, index)
+    inside = (index >= 0) & (index < num_bins)
+    counts = torch.bincount(index[inside], minlength=num_bins).to(x.dtype)
+    return counts / x.numel()
+
+
+def kl_prior_loss(
+    p_adv: Tensor, p_day: Tensor, direction: Literal["paper", "code"] = "paper", eps: float = KL_EPS
+) -> Tensor:
+    """L_dis^KL between the student's histogram on adverse images and the daytime prior.
+
+    "paper" (Eq. 13): Σ_n P_adv log(P_adv / P_day). "code": `F.kl_div(log P_adv, P_day, 'mean')`
+    = (1/N) Σ_n P_day log(P_day / P_adv) = KL(P_day || P_adv) / N.
+
+    Args:
+        p_adv: student histogram, (N,).
+        p_day: daytime prior, (N,); never receives a gradient.
+        direction: "paper" or "code".
+        eps: floor inside the logarithms (empty bins).
+
+    Returns:
+        Scalar loss, 0 when the two are equal.
+    """
+    p_day = p_day.detach()
+    log_ratio = p_adv.clamp_min(eps).log() - p_day.clamp_min(eps).log()
+    if direction == "paper":
+        return (p_adv * log_ratio).sum()
+    if direction == "code":
+        return (-p_day * log_ratio).mean()
+    raise UserError(f"unknown train_ra.kl_direction '{direction}'; use 'paper' (KL(P_adv||P_day)) or "
+                    f"'code' (the authors' F.kl_div 'mean', KL(P_day||P_adv)/N).")

@@ -1,0 +1,118 @@
+"""`syn2real evaluate`: metrics per condition for one weights folder on one test split.
+
+Writes the metrics JSON of docs/contracts.md, the per-image TSV beside it (same stem, `.tsv`) and a few
+input / GT / prediction samples for the qualitative figure (same stem, `.samples.npz`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from syn2real.config import load_params
+from syn2real.errors import DataError, UserError
+from syn2real.evaluation.aggregate import aggregate_rows, format_table
+from syn2real.evaluation.inference import FRAMES, EvalProtocol, run_evaluation
+from syn2real.io import atomic_path, write_json, write_text
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="syn2real evaluate", description=__doc__)
+    ap.add_argument("--test", required=True, help="test dataset: nuscenes | robotcar | drivingstereo")
+    ap.add_argument("--split", required=True, choices=("val", "test"))
+    ap.add_argument("--weights", required=True, help="Manydepth-format weights folder")
+    ap.add_argument("--frames", required=True, choices=FRAMES)
+    ap.add_argument("--out", required=True, help="metrics JSON path (the .tsv and .samples.npz go beside it)")
+    ap.add_argument("--index", default=None, help="index folder (default: data/index/<test>)")
+    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    return ap.parse_args(argv)
+
+
+def read_split(index_dir: Path, split: str) -> pd.DataFrame:
+    """The rows of one index split; a missing or empty split is a DataError naming the fix."""
+    path = index_dir / f"{split}.csv"
+    if not path.is_file():
+        raise DataError(f"index file '{path}' does not exist; run `syn2real split` for this dataset first "
+                        f"(or pass --index).")
+    rows = pd.read_csv(path)
+    if rows.empty:
+        raise DataError(f"split '{split}' in '{path}' has no rows; check split.fractions in params.yaml "
+                        f"(a 0 fraction writes the split empty) or evaluate another split.")
+    return rows
+
+
+def pick_samples(conditions: pd.Series, per_condition: int) -> frozenset[int]:
+    """Evenly spaced row positions per condition, deterministic (the qualitative figure's inputs)."""
+    picked: list[int] = []
+    for cond in sorted(set(conditions)):
+        pos = np.flatnonzero(conditions.to_numpy() == cond)
+        if per_condition and len(pos):
+            picked += pos[np.linspace(0, len(pos) - 1, min(per_condition, len(pos))).round().astype(int)].tolist()
+    return frozenset(int(i) for i in picked)
+
+
+def rows_to_tsv(rows: list[dict], index_rows: pd.DataFrame) -> str:
+    """Per-image TSV: index, scene, frame (from the index), condition, raw and median-scaled metrics."""
+    table = pd.DataFrame(rows)
+    for col in ("frame", "scene"):
+        if col in index_rows:
+            table.insert(1, col, index_rows[col].to_numpy()[table["index"].to_numpy()])
+    buf = io.StringIO()
+    table.to_csv(buf, sep="\t", index=False, float_format="%.6g")
+    return buf.getvalue()
+
+
+def save_samples(path: Path, samples: list[dict]) -> None:
+    """The kept samples as one .npz: index, condition, image (n,H,W,3) uint8, gt (n,Hgt,Wgt), pred (n,H,W)."""
+    samples = sorted(samples, key=lambda s: s["index"])
+    arrays = {"index": np.array([s["index"] for s in samples], dtype=np.int64),
+              "condition": np.array([s["condition"] for s in samples], dtype=str)}
+    for key in ("image", "gt", "pred"):
+        arrays[key] = np.stack([s[key] for s in samples]) if samples else np.zeros((0, 1, 1))
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+
+def _protocol(params: dict, test: str) -> EvalProtocol:
+    ev = params["evaluate"]
+    for key, table in (("caps", ev.caps), ("protocols", ev.protocols)):
+        if test not in table:
+            raise UserError(f"params key 'evaluate.{key}' has no entry for test set '{test}'; add one.")
+    return EvalProtocol(name=ev.protocols[test], min_depth=ev.min_depth, cap=ev.caps[test],
+                        clamp_max=ev.clamp_max)
+
+
+def main(argv: list[str]) -> int:
+    args = parse_args(argv)
+    params = load_params(args.params)
+    ev = params["evaluate"]
+    protocol = _protocol(params, args.test)
+    index_dir = Path(args.index or f"data/index/{args.test}")
+    index_rows = read_split(index_dir, args.split)
+
+    from syn2real.evaluation.loading import load_model, make_loader  # heavy imports only when needed
+
+    device = torch.device(args.device)
+    model = load_model(args.weights, params, device, channels_last=ev.channels_last)
+    loader = make_loader(index_dir, args.split, args.frames, params, ev.batch_size, ev.num_workers)
+    rows, samples = run_evaluation(model, loader, args.frames, protocol, device=device, precision=ev.precision,
+                                   sample_indices=pick_samples(index_rows["condition"], ev.figure_samples))
+    if not rows:
+        raise DataError(f"no image of split '{args.split}' in '{index_dir}' has valid ground truth "
+                        f"({protocol.min_depth} < gt < {protocol.cap}); check the depth_gt column and the "
+                        f"GT encoding (metres x 256).")
+    metrics = aggregate_rows(rows)
+    out = Path(args.out)
+    write_text(out.with_suffix(".tsv"), rows_to_tsv(rows, index_rows))
+    save_samples(out.with_suffix(".samples.npz"), samples)
+    write_json(out, metrics)  # last: the JSON is the DVC metric that marks the run as done
+    print(format_table(metrics, f"{args.weights} on {args.test}/{args.split} ({args.frames}-frame, "
+                                f"{protocol.name} protocol)"))
+    return 0

@@ -1,0 +1,86 @@
+"""`syn2real params`: validate params.yaml, or switch it to a profile.
+
+    syn2real params check                       # validate every section; exit 1 with the bad key named
+    syn2real params use params/tiny.yaml        # merge a profile over the current params.yaml
+    syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes
+
+A profile is an override file: its mappings are merged key by key over params.yaml, everything else replaces.
+The merged result is validated before params.yaml is (atomically) rewritten, so a bad profile changes nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from syn2real.config import ParamsError, deep_merge, merges_recursively, read_yaml, validate_all
+from syn2real.io import write_text
+
+
+def parse_assignment(text: str) -> dict[str, Any]:
+    """'a.b.c=value' -> {'a': {'b': {'c': value}}}, value parsed as YAML (numbers, booleans, lists)."""
+    if "=" not in text:
+        raise ParamsError(f"--set expects KEY=VALUE with a dotted key, got {text!r}.")
+    key, raw = text.split("=", 1)
+    value: Any = yaml.safe_load(raw) if raw else ""
+    for part in reversed(key.strip().split(".")):
+        value = {part: value}
+    return value
+
+
+def merged_params(base: dict, profiles: list[dict], assignments: list[str]) -> dict:
+    merged = base
+    for override in profiles + [parse_assignment(a) for a in assignments]:
+        merged = deep_merge(merged, override)
+    validate_all(merged)
+    return merged
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="syn2real params", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("action", choices=["check", "use"])
+    parser.add_argument("profiles", nargs="*", type=Path, help="override files merged in order")
+    parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    args = parser.parse_args(argv)
+    base = read_yaml(args.params)
+    if args.action == "check":
+        validate_all(base)
+        print(f"{args.params}: all sections valid.")
+        return 0
+    overrides = [read_yaml(p) for p in args.profiles]
+    merged_params(base, overrides, args.assignments)  # validate first: a bad profile changes nothing
+    write_text(args.params, rewrite_preserving_comments(args.params.read_text(), overrides
+                                                        + [parse_assignment(a) for a in args.assignments]))
+    print(f"{args.params}: merged {', '.join(map(str, args.profiles)) or 'assignments'}; validated.")
+    return 0
+
+
+def _merge_into(node: Any, override: dict, path: str = "") -> None:
+    for key, value in override.items():
+        sub = f"{path}.{key}" if path else str(key)
+        if merges_recursively(sub, value, node.get(key)):
+            _merge_into(node[key], value, sub)
+        else:
+            node[key] = value
+
+
+def rewrite_preserving_comments(text: str, overrides: list[dict]) -> str:
+    """Apply overrides to YAML text with ruamel's round-trip mode, so the per-key comments survive."""
+    from io import StringIO
+
+    from ruamel.yaml import YAML
+
+    rt = YAML()
+    rt.width = 120
+    rt.representer.add_representer(type(None), lambda r, _: r.represent_scalar("tag:yaml.org,2002:null", "null"))
+    doc = rt.load(text)
+    for override in overrides:
+        _merge_into(doc, override)
+    out = StringIO()
+    rt.dump(doc, out)
+    return out.getvalue()

@@ -1,0 +1,90 @@
+"""`syn2real split`: per-dataset train/val/test index tables (docs/contracts.md, `data/index/<ds>/`).
+
+The core is `syn2real.data.index` (pure); this module only picks the source adapter, writes the folder
+atomically and prints the counts per split x condition.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from syn2real.config import DATASETS, load_params
+from syn2real.data.index import INDEX_COLUMNS, SPLITS, counts, counts_table
+from syn2real.errors import DataError
+from syn2real.io import atomic_path
+
+GT_SCALE = 256.0
+
+
+def _read_source(raw: Path, dataset: str) -> dict:
+    path = raw / "SOURCE.json"
+    if not path.is_file():
+        raise DataError(f"'{path}' is missing, so '{raw}' is not a finished generate output; run "
+                        f"`syn2real generate --dataset {dataset} --out {raw}` (or `dvc repro generate`).")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise DataError(f"'{path}' is not valid JSON ({err}); rerun `dvc repro generate`.") from err
+
+
+def build(dataset: str, raw: Path, source: str, split_params) -> tuple[dict[str, pd.DataFrame], str]:
+    """Index tables and the root their paths are relative to, from the adapter of `source`."""
+    if not raw.is_dir():
+        raise DataError(f"raw data folder '{raw}' does not exist; run `syn2real generate --dataset {dataset} "
+                        f"--out {raw}` (or `dvc repro generate`).")
+    info = _read_source(raw, dataset)
+    if info.get("source") != source:
+        raise DataError(f"'{raw / 'SOURCE.json'}' says source {info.get('source')!r} but params key "
+                        f"'data.source' is {source!r}; rerun `dvc repro generate` after changing data.source.")
+    if source == "real":
+        root = str(info.get("root", ""))
+        if not root or not Path(root).is_dir():
+            raise DataError(f"dataset root {root!r} named in '{raw / 'SOURCE.json'}' does not exist; set "
+                            f"'data.roots.{dataset}' to your {dataset} folder and rerun `dvc repro generate`.")
+        adapter = importlib.import_module(f"syn2real.data.sources.{dataset}")
+    else:
+        root = str(raw)
+        adapter = importlib.import_module("syn2real.data.sources.procedural")
+    index = adapter.build_index(Path(root), split_params, dataset)
+    return {split: _check_columns(index.get(split), split, dataset) for split in SPLITS}, root
+
+
+def _check_columns(df: pd.DataFrame | None, split: str, dataset: str) -> pd.DataFrame:
+    if df is None:
+        return pd.DataFrame(columns=list(INDEX_COLUMNS))
+    missing = [c for c in INDEX_COLUMNS if c not in df.columns]
+    if missing:
+        raise DataError(f"the {dataset} adapter returned a '{split}' table without columns {missing}; "
+                        f"see docs/contracts.md for the index schema.")
+    return df[list(INDEX_COLUMNS)]
+
+
+def write_index(out: Path, index: dict[str, pd.DataFrame], meta: dict) -> None:
+    """Write `{train,val,test}.csv` + `meta.json` as one atomic folder."""
+    with atomic_path(out, directory=True) as tmp:
+        for split in SPLITS:
+            index[split].to_csv(tmp / f"{split}.csv", index=False)
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="syn2real split", description=__doc__.splitlines()[0])
+    parser.add_argument("--dataset", required=True, choices=DATASETS)
+    parser.add_argument("--raw", required=True, type=Path, help="generate output, data/raw/<ds>")
+    parser.add_argument("--out", required=True, type=Path, help="index folder, data/index/<ds>")
+    parser.add_argument("--params", default="params.yaml")
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    index, root = build(args.dataset, args.raw, params["data"].source, params["split"])
+    table = counts(index)
+    meta = {"dataset": args.dataset, "source": params["data"].source, "root": root, "gt_scale": GT_SCALE,
+            "counts": table}
+    write_index(args.out, index, meta)
+    print(f"{args.dataset}: samples per split x condition -> {args.out}")
+    print(counts_table(table))
+    return 0

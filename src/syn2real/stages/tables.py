@@ -1,0 +1,59 @@
+"""`syn2real tables`: the paper's Tables 1-4 and S1 from our metrics, with the published numbers beside them.
+
+Reads ``<metrics>/<test>/<model_ds>-<run>-<frames>[-s<seed>].json`` (missing files give "not run" rows) and,
+with ``--figures``, the ``nuscenes-{day,sa-ld,ra-full}-multi.samples.npz`` files of the nuScenes-like val set
+for the qualitative figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from syn2real.config import load_params
+from syn2real.io import write_text
+from syn2real.report.figures import FIGURE_RUNS, qualitative_figure
+from syn2real.report.specs import TABLES
+from syn2real.report.tables import build_table
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="syn2real tables", description=__doc__)
+    ap.add_argument("--metrics", required=True, help="metrics folder (reports/metrics)")
+    ap.add_argument("--out", required=True, help="tables folder (reports/tables)")
+    ap.add_argument("--figures", default=None, help="figures folder; writes qualitative.png there")
+    ap.add_argument("--figure-test", default="nuscenes", help="test set of the qualitative figure")
+    ap.add_argument("--figure-frames", default="multi", choices=("single", "multi", "mono"))
+    ap.add_argument("--params", default="params.yaml")
+    return ap.parse_args(argv)
+
+
+def write_tables(metrics_dir: Path, out_dir: Path, seeds: tuple[int, ...]) -> list[Path]:
+    """Every table as .md, .tex and .csv; returns the paths written."""
+    written = []
+    for spec in TABLES:
+        for ext, text in build_table(spec, metrics_dir, seeds).items():
+            path = out_dir / f"{spec.name}.{ext}"
+            write_text(path, text)
+            written.append(path)
+    return written
+
+
+def figure_inputs(metrics_dir: Path, test: str, frames: str, seeds: tuple[int, ...]) -> list[Path]:
+    """The samples files of the figure's model columns (first seed when there are several)."""
+    suffix = "" if len(seeds) <= 1 else f"-s{seeds[0]}"
+    return [metrics_dir / test / f"{test}-{run}-{frames}{suffix}.samples.npz" for _, run in FIGURE_RUNS]
+
+
+def main(argv: list[str]) -> int:
+    args = parse_args(argv)
+    seeds = load_params(args.params)["tables"].seeds
+    metrics_dir, out_dir = Path(args.metrics), Path(args.out)
+    for path in write_tables(metrics_dir, out_dir, seeds):
+        print(f"wrote {path}")
+    if args.figures:
+        out = Path(args.figures) / "qualitative.png"
+        qualitative_figure(figure_inputs(metrics_dir, args.figure_test, args.figure_frames, seeds),
+                           [title for title, _ in FIGURE_RUNS], out)
+        print(f"wrote {out}")
+    return 0

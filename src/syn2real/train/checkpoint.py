@@ -1,0 +1,62 @@
+"""Resume state: everything needed to continue a run bit-for-bit, saved atomically.
+
+The state lives in `.cache/train/<ds>/<run>/state.pt` (outside the DVC-tracked weights folder). It is keyed
+by a hash of the params that matter, so a changed config never resumes from a stale run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from syn2real.io import atomic_path
+
+STATE_FILE = "state.pt"
+
+
+def config_key(config: Any) -> str:
+    """Stable hex digest of a JSON-able description of the run (params, inputs)."""
+    text = json.dumps(config, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def rng_state() -> dict[str, Any]:
+    """Snapshot of every random generator the training step may touch."""
+    state = {"torch": torch.get_rng_state(), "python": random.getstate(), "numpy": np.random.get_state()}
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    torch.set_rng_state(state["torch"])
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def save_state(state_dir: str | Path, state: dict[str, Any]) -> Path:
+    """Write `state` to `state_dir/state.pt` atomically (a kill mid-write leaves the previous state)."""
+    target = Path(state_dir) / STATE_FILE
+    with atomic_path(target) as tmp:
+        torch.save(state, tmp)
+    return target
+
+
+def load_state(state_dir: str | Path, key: str) -> dict[str, Any] | None:
+    """The saved state if it exists and belongs to the run with hash `key`, else None (start fresh)."""
+    path = Path(state_dir) / STATE_FILE
+    if not path.is_file():
+        return None
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception:  # noqa: BLE001 - a corrupt state (e.g. disk full) means: start fresh, never crash
+        return None
+    return state if state.get("key") == key else None

@@ -1,0 +1,363 @@
+"""The one training loop shared by train_day, train_sa and train_ra.
+
+`fit` runs any objective (see `objectives.base`): seeding and deterministic mode, Adam + StepLR (stepped per
+epoch), autocast by `train.precision`, channels-last, optional `torch.compile`, data parallelism over torchrun
+processes, a tqdm bar, a per-term `curves.tsv` and a `train.json` summary, and resume state written every
+`train.checkpoint_every` steps, every epoch and on SIGTERM.
+
+Bit-exact resume rests on three rules: the data order is a pure function of (seed, epoch) (a seeded
+DistributedSampler; done steps are skipped), every sample's augmentation randomness is seeded from
+(seed, epoch, index), and every step's own randomness from (seed, epoch, step). Nothing depends on how many
+steps ran in this process.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import random
+import signal
+import time
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset, DistributedSampler
+from tqdm import tqdm
+
+from syn2real.config import TrainParams
+from syn2real.errors import DataError, NonFiniteLossError, UserError
+from syn2real.io import atomic_path, write_json, write_text
+from syn2real.train import checkpoint, distributed
+from syn2real.train.distributed import DistInfo
+
+DTYPES = {"fp32": torch.float32, "bf16": torch.bfloat16, "fp16": torch.float16}
+
+
+class TrainingInterrupted(UserError):
+    """SIGTERM arrived; the state was saved and the same command resumes."""
+
+
+@dataclasses.dataclass
+class FitResult:
+    steps: int
+    epochs: int
+    final: dict[str, float]
+    wall_s: float
+    samples_per_s: float
+    resumed_from_step: int
+
+
+def seed_everything(seed: int) -> None:
+    """Seed Python, NumPy and torch (call before building networks so every rank starts alike)."""
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
+
+
+def set_deterministic() -> None:
+    """Deterministic kernels where they exist (warn, not fail, where they do not)."""
+    torch.use_deterministic_algorithms(True, warn_only=True)
+    torch.backends.cudnn.deterministic = True
+    torch.backends.cudnn.benchmark = False
+
+
+def derived_seed(*parts: int) -> int:
+    """A 63-bit seed that is a pure function of `parts` (no Python hash randomisation)."""
+    return int(checkpoint.config_key(list(parts)), 16) & (2**63 - 1)
+
+
+class SeededItems(Dataset):
+    """Wraps a dataset so item (epoch, i) is drawn with RNGs seeded from (seed, epoch, i).
+
+    The augmentation of a sample then depends neither on the worker that loads it nor on the process count
+    nor on a resume, which is what makes restarts and DDP reproduce the single uninterrupted run.
+    """
+
+    def __init__(self, dataset: Dataset, seed: int) -> None:
+        self.dataset, self.seed = dataset, seed
+
+    def __len__(self) -> int:
+        return len(self.dataset)  # type: ignore[arg-type]
+
+    def __getitem__(self, key: tuple[int, int]) -> Any:
+        epoch, index = key
+        seed_everything(derived_seed(self.seed, epoch, index))
+        return self.dataset[index]
+
+
+class ResumableBatchSampler:
+    """Per-rank batches of (epoch, index) from a seeded DistributedSampler, skipping `skip` done steps.
+
+    Rank r takes every world-th index of one permutation, so the union of the ranks' batch b is exactly the
+    single-process global batch b.
+    """
+
+    def __init__(self, dataset: Dataset, info: DistInfo, seed: int, per_rank: int, epoch: int,
+                 skip: int = 0) -> None:
+        self.sampler = DistributedSampler(dataset, num_replicas=info.world, rank=info.rank, shuffle=True,
+                                          seed=seed, drop_last=True)
+        self.sampler.set_epoch(epoch)
+        self.per_rank, self.epoch, self.skip = per_rank, epoch, skip
+
+    def steps(self) -> int:
+        return len(self.sampler) // self.per_rank
+
+    def __len__(self) -> int:
+        return max(self.steps() - self.skip, 0)
+
+    def __iter__(self) -> Iterator[list[tuple[int, int]]]:
+        order = list(self.sampler)
+        for b in range(self.skip, self.steps()):
+            yield [(self.epoch, i) for i in order[b * self.per_rank:(b + 1) * self.per_rank]]
+
+
+def to_device(batch: Any, device: torch.device, channels_last: bool) -> Any:
+    """Move every tensor of a (nested) batch; images (4-D float) go channels-last when asked."""
+    if isinstance(batch, torch.Tensor):
+        out = batch.to(device, non_blocking=True)
+        if channels_last and out.dim() == 4 and out.is_floating_point():
+            out = out.contiguous(memory_format=torch.channels_last)
+        return out
+    if isinstance(batch, dict):
+        return {k: to_device(v, device, channels_last) for k, v in batch.items()}
+    if isinstance(batch, (list, tuple)) and batch and isinstance(batch[0], torch.Tensor):
+        return type(batch)(to_device(v, device, channels_last) for v in batch)
+    return batch
+
+
+def prepare_modules(objective: Any, params: TrainParams) -> None:
+    """channels-last weights and optional in-place `torch.compile` of every network the objective owns."""
+    modules = objective.modules().values() if hasattr(objective, "modules") else []
+    for m in modules:
+        if params.channels_last:
+            m.to(memory_format=torch.channels_last)
+        if params.compile:
+            m.compile()
+
+
+def _check_finite(terms: dict[str, torch.Tensor], info: DistInfo) -> str | None:
+    """Name of the first non-finite term on any rank (None if all are finite)."""
+    names = list(terms)
+    flags = torch.stack([torch.isfinite(terms[n].detach().float()).all() for n in names]).float()
+    flags = distributed.all_reduce_min(flags, info)
+    bad = [n for n, ok in zip(names, flags.tolist()) if ok < 1]
+    return (sorted(bad, key=lambda n: n == "loss")[0]) if bad else None
+
+
+@dataclasses.dataclass
+class _Run:
+    """Mutable bookkeeping of one fit() call; `state()` is what resume needs."""
+
+    objective: Any
+    optimizer: torch.optim.Optimizer
+    scheduler: torch.optim.lr_scheduler.StepLR
+    scaler: torch.amp.GradScaler
+    key: str
+    epoch: int = 0
+    step_in_epoch: int = 0
+    global_step: int = 0
+    curves: list[dict[str, float]] = dataclasses.field(default_factory=list)
+    pending: dict[str, list[float]] = dataclasses.field(default_factory=dict)
+    last: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    def state(self) -> dict[str, Any]:
+        return {"key": self.key, "epoch": self.epoch, "step_in_epoch": self.step_in_epoch,
+                "global_step": self.global_step, "objective": self.objective.state_dict(),
+                "optimizer": self.optimizer.state_dict(), "scheduler": self.scheduler.state_dict(),
+                "scaler": self.scaler.state_dict(), "rng": checkpoint.rng_state(), "curves": self.curves,
+                "pending": self.pending, "last": self.last}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.objective.load_state_dict(state["objective"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.scheduler.load_state_dict(state["scheduler"])
+        self.scaler.load_state_dict(state["scaler"])
+        checkpoint.set_rng_state(state["rng"])
+        for name in ("epoch", "step_in_epoch", "global_step", "curves", "pending", "last"):
+            setattr(self, name, state[name])
+
+
+def _train_step(run: _Run, batch: Any, params: TrainParams, info: DistInfo, state_dir: Path) -> dict:
+    device = run.objective.device
+    run.optimizer.zero_grad(set_to_none=True)
+    with torch.autocast(device.type, dtype=DTYPES[params.precision], enabled=params.precision != "fp32"):
+        terms = run.objective.step(batch)
+    if "loss" not in terms:
+        raise TypeError("objective.step() must return a dict with a 'loss' entry (the weighted sum).")
+    bad = _check_finite(terms, info)
+    if bad is not None:
+        if info.main:
+            checkpoint.save_state(state_dir, run.state())  # the model has not taken the bad step: still good
+        raise NonFiniteLossError(
+            f"loss term '{bad}' became {float(terms[bad].detach()):g} at step {run.global_step + 1} "
+            f"(epoch {run.epoch + 1}); training stopped and the last good state is kept in '{state_dir}'. "
+            f"Lower the learning rate, try `train.precision: fp32`, or check the inputs of that term.")
+    run.scaler.scale(terms["loss"]).backward()
+    distributed.all_reduce_gradients(run.objective.trainable_parameters(), info)
+    run.scaler.step(run.optimizer)
+    run.scaler.update()
+    if hasattr(run.objective, "after_step"):
+        run.objective.after_step()
+    return {k: v.detach().float() for k, v in terms.items()}
+
+
+def _log(run: _Run, terms: dict[str, torch.Tensor], params: TrainParams, info: DistInfo, end: bool) -> None:
+    """Accumulate terms; every log_every steps (and at epoch end) append one mean row to the curves."""
+    for k, v in terms.items():
+        run.pending.setdefault(k, []).append(float(v))
+    if run.global_step % params.log_every and not end or not run.pending:
+        return
+    names = list(run.pending)
+    means = torch.tensor([sum(run.pending[n]) / len(run.pending[n]) for n in names], dtype=torch.float64)
+    means = distributed.all_reduce_mean(means.to(run.objective.device), info).cpu()
+    row = {"step": run.global_step, "epoch": run.epoch + 1, "lr": run.optimizer.param_groups[0]["lr"]}
+    row.update({n: float(m) for n, m in zip(names, means)})
+    run.curves.append(row)
+    run.last = {n: float(m) for n, m in zip(names, means)}
+    run.pending = {}
+
+
+def _loader(dataset: Dataset, params: TrainParams, info: DistInfo, epoch: int, skip: int,
+            device: torch.device) -> DataLoader:
+    per_rank = distributed.check_batch(params.batch_size, info)
+    if hasattr(dataset, "set_epoch"):  # DepthDataset draws its augmentations from (seed, epoch, index)
+        dataset.set_epoch(epoch)
+    sampler = ResumableBatchSampler(dataset, info, params.seed, per_rank, epoch, skip)
+    if sampler.steps() == 0:
+        raise DataError(f"the training set has {len(dataset)} samples, fewer than one global batch of "
+                        f"{params.batch_size}; lower 'train.batch_size' or check the index files.")
+    return DataLoader(SeededItems(dataset, params.seed), batch_sampler=sampler, num_workers=params.num_workers,
+                      pin_memory=device.type == "cuda",
+                      generator=torch.Generator().manual_seed(derived_seed(params.seed, epoch)))
+
+
+class _SigtermFlag:
+    """Turns SIGTERM into a flag checked between steps (state is saved, then we stop)."""
+
+    def __init__(self) -> None:
+        self.raised, self.previous = False, None
+
+    def __enter__(self) -> "_SigtermFlag":
+        try:
+            self.previous = signal.signal(signal.SIGTERM, self._handle)
+        except ValueError:  # not the main thread: no handler, SIGKILL-style resume still works
+            self.previous = None
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.raised = True
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self.previous)
+
+
+def _run_key(params: TrainParams, epochs: int, lr: float, config: Any) -> str:
+    # Settings that change no number (devices, workers, logging, checkpoint cadence) do not restart a run.
+    train = {k: v for k, v in dataclasses.asdict(params).items()
+             if k not in ("devices", "num_workers", "log_every", "checkpoint_every", "compile")}
+    return checkpoint.config_key({"train": train, "epochs": epochs, "lr": lr, "config": config})
+
+
+def _epoch(run: _Run, dataset: Dataset, params: TrainParams, info: DistInfo, state_dir: Path,
+           sigterm: _SigtermFlag, bar_label: str, progress: bool) -> int:
+    """One (possibly resumed) epoch; returns the number of samples this process consumed."""
+    device = run.objective.device
+    loader = _loader(dataset, params, info, run.epoch, run.step_in_epoch, device)
+    total = loader.batch_sampler.steps()  # type: ignore[union-attr]
+    bar = tqdm(total=total, initial=run.step_in_epoch, desc=bar_label, disable=not (progress and info.main),
+               dynamic_ncols=True, leave=False)
+    seen, t0 = 0, time.perf_counter()
+    for batch in loader:
+        seed_everything(derived_seed(params.seed, run.epoch, run.step_in_epoch, 1))
+        terms = _train_step(run, to_device(batch, device, params.channels_last), params, info, state_dir)
+        run.step_in_epoch += 1
+        run.global_step += 1
+        seen += params.batch_size
+        _log(run, terms, params, info, end=run.step_in_epoch == total)
+        bar.update(1)
+        bar.set_postfix(loss=f"{float(terms['loss']):.4f}", sps=f"{seen / (time.perf_counter() - t0):.1f}")
+        if (run.global_step % params.checkpoint_every == 0 or sigterm.raised) and info.main:
+            checkpoint.save_state(state_dir, run.state())
+        if sigterm.raised:
+            raise TrainingInterrupted(f"stopped by SIGTERM at step {run.global_step}; the state is saved in "
+                                      f"'{state_dir}'. Rerun the same command to resume.")
+    bar.close()
+    return seen
+
+
+def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
+        out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
+        summary: dict[str, Any] | None = None) -> FitResult:
+    """Train `objective` on `dataset` and write the weights folder `out_dir` atomically.
+
+    Args:
+        objective: see `objectives.base.Objective` (its networks already on the target device).
+        dataset: map-style dataset of batch dicts (docs/contracts.md keys); the loop collates them.
+        params: the `train:` section (batch size is the global batch over all processes).
+        epochs, lr: the stage's own values (e.g. train_day.epochs / train_day.lr).
+        out_dir: weights folder to write (`models/<ds>/<run>`).
+        state_dir: resume state folder (`.cache/train/<ds>/<run>`).
+        config: JSON-able description of everything else that matters (stage params, inputs); it keys
+            the resume state, so a changed config starts fresh.
+        summary: extra fields for `train.json`.
+    """
+    info = distributed.current()
+    set_deterministic()
+    prepare_modules(objective, params)
+    trainable = list(objective.trainable_parameters())
+    distributed.broadcast_parameters(trainable, info)
+    optimizer = torch.optim.Adam(trainable, lr=lr)
+    run = _Run(objective, optimizer, torch.optim.lr_scheduler.StepLR(optimizer, params.step_size, params.gamma),
+               torch.amp.GradScaler(objective.device.type, enabled=params.precision == "fp16"),
+               _run_key(params, epochs, lr, config))
+    state = checkpoint.load_state(state_dir, run.key)
+    if state is not None:
+        run.restore(state)
+    resumed, seen, t0 = run.global_step, 0, time.perf_counter()
+    with _SigtermFlag() as sigterm:
+        while run.epoch < epochs:
+            if hasattr(objective, "on_epoch_start"):
+                objective.on_epoch_start(run.epoch)
+            objective.train_mode()
+            seen += _epoch(run, dataset, params, info, Path(state_dir), sigterm,
+                           f"epoch {run.epoch + 1}/{epochs}", progress)
+            run.scheduler.step()
+            run.epoch, run.step_in_epoch = run.epoch + 1, 0
+            if info.main:
+                checkpoint.save_state(state_dir, run.state())
+    wall = time.perf_counter() - t0
+    result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
+    if info.main:
+        _export(objective, run, result, Path(out_dir), params, summary or {}, config)
+    distributed.barrier(info)
+    return result
+
+
+def curves_tsv(rows: list[dict[str, float]]) -> str:
+    """TSV text with columns step, epoch, lr and one per term (first-seen order)."""
+    cols: list[str] = []
+    for row in rows:
+        cols += [c for c in row if c not in cols]
+    lines = ["\t".join(cols)]
+    for row in rows:
+        lines.append("\t".join(_fmt(row.get(c, math.nan)) for c in cols))
+    return "\n".join(lines) + "\n"
+
+
+def _fmt(v: float) -> str:
+    return str(v) if isinstance(v, int) else f"{v:.6g}"
+
+
+def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params: TrainParams,
+            summary: dict[str, Any], config: Any) -> None:
+    with atomic_path(out_dir, directory=True) as tmp:
+        objective.export(tmp)
+        write_text(tmp / "curves.tsv", curves_tsv(run.curves))
+        write_json(tmp / "train.json", {
+            "steps": result.steps, "epochs": result.epochs, "final": result.final,
+            "wall_s": round(result.wall_s, 3), "samples_per_s": round(result.samples_per_s, 3),
+            "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,
+            "train": dataclasses.asdict(params), "config": config, **summary})

@@ -1,0 +1,1 @@
+"""Training objectives: objects with `trainable_parameters`, `train_mode`, `step`, `export` (see `base`)."""

@@ -1,0 +1,94 @@
+"""params.yaml parsing: every section valid, and bad input named precisely."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from syn2real.config import SECTIONS, ParamsError, deep_merge, load_params, read_yaml, validate_all
+from syn2real.stages import params_tool
+
+
+@pytest.fixture()
+def raw(repo_root):
+    return read_yaml(repo_root / "params.yaml")
+
+
+def test_every_section_parses_into_a_frozen_dataclass(raw):
+    parsed = validate_all(raw)
+    assert set(parsed) == set(SECTIONS)
+    with pytest.raises(Exception):
+        parsed["train"].lr = 1.0  # frozen
+
+
+def test_every_section_key_in_params_yaml_has_a_comment(repo_root):
+    """Each key directly under a section carries a comment on its line or on the line above."""
+    lines = (repo_root / "params.yaml").read_text().splitlines()
+    for number, line in enumerate(lines, 1):
+        if line.startswith("  ") and not line.startswith("   ") and not line.strip().startswith("#"):
+            above = lines[number - 2].strip()
+            assert "#" in line or above.startswith("#"), f"params.yaml line {number} has no comment: {line!r}"
+
+
+@pytest.mark.parametrize("section,key,value,needle", [
+    ("train", "lr", -1.0, "'train.lr' = -1.0 is out of range"),
+    ("train", "precision", "fp8", "'train.precision' = 'fp8' is not allowed"),
+    ("train", "batch_size", "eight", "'train.batch_size' must be int"),
+    ("train_ra", "beta", True, "'train_ra.beta' must be a number"),
+    ("data", "flip_p", 1.5, "'data.flip_p' = 1.5 is out of range"),
+])
+def test_bad_values_name_the_key(raw, section, key, value, needle):
+    bad = copy.deepcopy(raw)
+    bad[section][key] = value
+    with pytest.raises(ParamsError, match=needle.replace("(", r"\(").replace(")", r"\)").replace(".", r"\.")):
+        validate_all(bad)
+
+
+def test_mistyped_key_suggests_the_right_one(raw):
+    bad = copy.deepcopy(raw)
+    bad["train_ra"]["betta"] = bad["train_ra"].pop("beta")
+    with pytest.raises(ParamsError) as err:
+        validate_all(bad)
+    assert "'train_ra.betta'" in str(err.value) and "did you mean 'train_ra.beta'" in str(err.value)
+
+
+def test_missing_key_and_unknown_section(raw):
+    bad = copy.deepcopy(raw)
+    del bad["model"]["num_depth_bins"]
+    with pytest.raises(ParamsError, match="num_depth_bins"):
+        validate_all(bad)
+    with pytest.raises(ParamsError, match="unknown params section"):
+        validate_all({**raw, "trian": {}})
+
+
+def test_run_tables_reference_defined_variants(raw):
+    bad = copy.deepcopy(raw)
+    bad["dag"]["sa_runs"]["nuscenes-sa-xx"] = {"dataset": "nuscenes", "variant": "sa-xx"}
+    with pytest.raises(ParamsError, match="sa-xx"):
+        validate_all(bad)
+
+
+def test_deep_merge_replaces_run_tables_but_merges_sections():
+    base = {"dag": {"evals": {"a": 1, "b": 2}, "datasets": ["x"]}, "train": {"lr": 1, "seed": 2}}
+    merged = deep_merge(base, {"dag": {"evals": {"c": 3}}, "train": {"lr": 5}})
+    assert merged["dag"]["evals"] == {"c": 3}
+    assert merged["train"] == {"lr": 5, "seed": 2}
+    assert base["train"]["lr"] == 1
+
+
+def test_params_use_keeps_comments_and_rejects_bad_profiles(tmp_path, repo_root):
+    params = tmp_path / "params.yaml"
+    params.write_text((repo_root / "params.yaml").read_text())
+    before = params.read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"train": {"lr": 0}}))
+    with pytest.raises(ParamsError, match="train.lr"):
+        params_tool.main(["use", str(bad), "--params", str(params)])
+    assert params.read_text() == before  # a bad profile changes nothing
+    assert params_tool.main(["use", str(repo_root / "params/tiny.yaml"), "--set", "train_ra.beta=2",
+                             "--params", str(params)]) == 0
+    merged = load_params(params)
+    assert merged["train_ra"].beta == 2.0 and merged["data"].height == 32
+    assert "# C = exp(-beta" in params.read_text()

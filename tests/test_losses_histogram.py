@@ -1,0 +1,152 @@
+"""Differentiable histogram, the authors' variant, and the KL structure prior."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+import torch.nn.functional as F
+
+from syn2real.losses import (
+    OFFICIAL_NUSCENES,
+    OFFICIAL_ROBOTCAR,
+    bin_centers,
+    hard_histogram,
+    kl_prior_loss,
+    official_histogram,
+    soft_histogram,
+)
+
+
+def _depths(seed: int, shape=(2, 1, 16, 24), low=5.0, high=78.0, dtype=torch.float32) -> torch.Tensor:
+    return low + (high - low) * torch.rand(shape, generator=torch.Generator().manual_seed(seed), dtype=dtype)
+
+
+def _naive_soft_histogram(depth, num_bins, d_min, d_max, softness):
+    """The paper's formula as the authors wrote it: a Python loop over bins, autograd through each."""
+    width = (d_max - d_min) / num_bins
+    a = softness * width
+    x = depth.reshape(-1)
+    return torch.stack([
+        (torch.sigmoid((x - b + width / 2) / a) - torch.sigmoid((x - b - width / 2) / a)).mean()
+        for b in bin_centers(num_bins, d_min, d_max, dtype=depth.dtype)
+    ])
+
+
+def test_bin_centers() -> None:
+    torch.testing.assert_close(bin_centers(4, 0.0, 4.0), torch.tensor([0.5, 1.5, 2.5, 3.5]))
+    centers = bin_centers()
+    assert centers.shape == (100,) and centers[0].item() == pytest.approx(3.5 + 0.3825)
+
+
+def test_single_pixel_at_a_centre_hand_value() -> None:
+    # Pixel at b_n: P(n) = σ(L/2a) - σ(-L/2a) = tanh(1/(4s)); next bin σ(3/(2s))... with s = 1/2: σ(3) - σ(1).
+    depth = bin_centers(4, 0.0, 4.0)[1].reshape(1, 1, 1, 1)
+    p = soft_histogram(depth, 4, 0.0, 4.0, softness=0.5)
+    assert p[1].item() == pytest.approx(math.tanh(0.5), rel=1e-6)
+    sig = lambda u: 1 / (1 + math.exp(-u))  # noqa: E731
+    assert p[2].item() == pytest.approx(sig(-1) - sig(-3), rel=1e-6)
+    assert p[0].item() == pytest.approx(sig(3) - sig(1), rel=1e-6)
+
+
+def test_sums_to_one_inside_range() -> None:
+    p = soft_histogram(_depths(0))
+    assert p.shape == (100,) and (p >= 0).all()
+    assert p.sum().item() == pytest.approx(1.0, abs=1e-6)
+    outside = soft_histogram(torch.tensor([1.0, 50.0, 120.0, 30.0]))
+    assert outside.sum().item() == pytest.approx(0.5, abs=1e-6)  # pixels outside [3.5, 80] carry no mass
+
+
+def test_approaches_hard_histogram_as_softness_shrinks() -> None:
+    depth = _depths(1, low=3.5, high=80.0)
+    hard = hard_histogram(depth)
+    assert hard.sum().item() == pytest.approx(1.0)
+    gaps = [(soft_histogram(depth, softness=s) - hard).abs().sum().item() for s in (0.5, 0.05, 0.005, 0.0005)]
+    assert all(a > b for a, b in zip(gaps, gaps[1:]))
+    assert gaps[-1] < 5e-3
+
+
+def test_hard_histogram_hand_counts() -> None:
+    depth = torch.tensor([0.2, 1.0, 1.5, 3.9, 4.0, 5.0, -1.0, 2.2])
+    torch.testing.assert_close(hard_histogram(depth, 4, 0.0, 4.0), torch.tensor([1, 2, 1, 2]) / 8.0)
+
+
+def test_matches_naive_loop_in_value_and_gradient() -> None:
+    depth = _depths(2, (2, 1, 6, 8), low=2.0, high=85.0).requires_grad_()
+    naive_depth = depth.detach().clone().requires_grad_()
+    ours = soft_histogram(depth, 20, 3.5, 80.0, softness=0.2, max_elements=37)  # many small chunks
+    naive = _naive_soft_histogram(naive_depth, 20, 3.5, 80.0, 0.2)
+    torch.testing.assert_close(ours, naive, atol=1e-6, rtol=1e-5)
+    weights = torch.linspace(-1, 1, 20)
+    (ours * weights).sum().backward()
+    (naive * weights).sum().backward()
+    torch.testing.assert_close(depth.grad, naive_depth.grad, atol=1e-7, rtol=1e-4)
+
+
+def test_chunking_does_not_change_the_result() -> None:
+    depth = _depths(3)
+    torch.testing.assert_close(soft_histogram(depth, max_elements=50), soft_histogram(depth), atol=1e-7, rtol=1e-6)
+
+
+def test_gradients_finite_nonzero_and_gradcheck() -> None:
+    depth = _depths(4, (1, 1, 4, 4))
+    depth.requires_grad_()
+    kl_prior_loss(soft_histogram(depth, softness=0.5), torch.full((100,), 0.01)).backward()
+    assert torch.isfinite(depth.grad).all() and (depth.grad != 0).all()
+    small = _depths(5, (1, 1, 2, 3), low=3.0, high=12.0, dtype=torch.float64).requires_grad_()
+    assert torch.autograd.gradcheck(lambda d: soft_histogram(d, 8, 3.5, 11.5, 0.5, max_elements=5), (small,))
+
+
+def test_backward_keeps_only_the_depth_alive() -> None:
+    depth = _depths(6, (2, 1, 32, 48)).requires_grad_()
+    saved = []
+    with torch.autograd.graph.saved_tensors_hooks(lambda t: saved.append(t.numel()) or t, lambda t: t):
+        soft_histogram(depth, num_bins=257).sum()
+    # The loop formulation saves 2 x 257 sigmoid maps of every pixel; ours saves the pixels and the edges.
+    assert sum(saved) <= depth.numel() + 2 * 258 + 16
+
+
+def test_bf16_input_is_computed_in_float32() -> None:
+    depth = _depths(7).to(torch.bfloat16)
+    p = soft_histogram(depth)
+    assert p.dtype == torch.float32
+    torch.testing.assert_close(p, soft_histogram(depth.float()))
+
+
+@pytest.mark.parametrize("preset", [OFFICIAL_NUSCENES, OFFICIAL_ROBOTCAR])
+def test_official_histogram_matches_authors_formula(preset: dict) -> None:
+    depth = _depths(8, (2, 1, 4, 6), low=1.0, high=85.0, dtype=torch.float64)
+    k, width, softness = preset["num_centers"], preset["bin_width"], preset["softness"]
+    h = official_histogram(depth, k, 3.5, 80.0, width, softness)
+    centers = torch.linspace(3.5, 80.0, k, dtype=torch.float64)
+    x, tau = depth.reshape(-1, 1), softness * width
+    kernel = torch.sigmoid((x - (centers - width / 2)) / tau) - torch.sigmoid((x - (centers + width / 2)) / tau)
+    expected = (kernel.sum(0) + 1e-7) / depth.numel()
+    torch.testing.assert_close(h, expected / expected.sum())
+    assert h.sum().item() == pytest.approx(1.0)
+
+
+def test_kl_zero_for_equal_distributions() -> None:
+    p = soft_histogram(_depths(9))
+    assert kl_prior_loss(p, p).item() == pytest.approx(0.0, abs=1e-7)
+    assert kl_prior_loss(p, p, direction="code").item() == pytest.approx(0.0, abs=1e-7)
+
+
+def test_kl_two_bin_hand_values() -> None:
+    p_adv, p_day = torch.tensor([0.25, 0.75]), torch.tensor([0.5, 0.5])
+    paper = 0.25 * math.log(0.25 / 0.5) + 0.75 * math.log(0.75 / 0.5)
+    code = (0.5 * math.log(0.5 / 0.25) + 0.5 * math.log(0.5 / 0.75)) / 2
+    assert kl_prior_loss(p_adv, p_day).item() == pytest.approx(paper, rel=1e-6)
+    assert kl_prior_loss(p_adv, p_day, direction="code").item() == pytest.approx(code, rel=1e-6)
+    torch.testing.assert_close(kl_prior_loss(p_adv, p_day, "code"), F.kl_div(p_adv.log(), p_day, reduction="mean"))
+
+
+def test_kl_empty_bins_stay_finite_and_prior_gets_no_gradient() -> None:
+    p_adv = torch.tensor([0.0, 0.5, 0.5], requires_grad=True)
+    p_day = torch.tensor([0.5, 0.5, 0.0], requires_grad=True)
+    for direction in ("paper", "code"):
+        loss = kl_prior_loss(p_adv, p_day, direction)
+        loss.backward()
+        assert torch.isfinite(loss) and torch.isfinite(p_adv.grad).all()
+    assert p_day.grad is None

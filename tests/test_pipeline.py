@@ -1,0 +1,107 @@
+"""The whole DAG on the tiny profile, with both runners, in temporary git copies of the repo.
+
+Checks: `dvc repro` and `snakemake --cores 2` produce the same files (byte-identical data and metrics);
+changing one param makes exactly the stages that read it stale, in both tools; a second `dvc repro` is a no-op.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import copy_repo
+
+pytestmark = pytest.mark.slow
+BIN = Path(sys.executable).parent
+ENV = {**os.environ, "DVC_NO_ANALYTICS": "1", "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}",
+       "SYN2REAL_NO_STAGE_LOG": "1"}
+COMPARED = ("data/raw", "data/index", "data/paired", "data/prior", "reports/metrics", "reports/tables")
+
+
+def run(cmd: list[str], cwd: Path, timeout: int = 600) -> str:
+    done = subprocess.run(cmd, cwd=cwd, env=ENV, capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, f"{' '.join(cmd)} failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
+    return done.stdout + done.stderr
+
+
+def tiny_copy(dest: Path) -> Path:
+    root = copy_repo(dest)
+    run(["syn2real", "params", "use", "params/tiny.yaml"], root)
+    run(["git", "commit", "-qam", "tiny profile"], root)
+    return root
+
+
+def digests(root: Path) -> dict[str, str]:
+    out = {}
+    for top in COMPARED:
+        for path in sorted((root / top).rglob("*")):
+            if path.is_file() and path.name != ".snakemake_timestamp" and path.suffix != ".log":
+                out[str(path.relative_to(root))] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    dvc_root = tiny_copy(tmp_path_factory.mktemp("dvc"))
+    smk_root = tiny_copy(tmp_path_factory.mktemp("smk"))
+    dvc_log = run(["dvc", "repro"], dvc_root)
+    smk_log = run(["snakemake", "--cores", "2", "tables", "world_figure"], smk_root)
+    return dvc_root, smk_root, dvc_log, smk_log
+
+
+def test_both_runners_produce_identical_outputs(runs):
+    dvc_root, smk_root, _, _ = runs
+    a, b = digests(dvc_root), digests(smk_root)
+    assert any(k.startswith("reports/tables/") for k in a), "no tables were written"
+    assert set(a) == set(b), f"file sets differ: {sorted(set(a) ^ set(b))[:10]}"
+    differing = [k for k in a if a[k] != b[k]]
+    assert not differing, f"outputs differ between dvc and snakemake: {differing[:10]}"
+
+
+def test_every_stage_ran_and_wrote_metrics(runs):
+    dvc_root, _, dvc_log, _ = runs
+    metrics = sorted((dvc_root / "reports/metrics").rglob("*.json"))
+    assert len(metrics) == 4
+    for path in metrics:
+        values = json.loads(path.read_text())
+        assert values["all"]["count"] > 0 and values["all"]["abs_rel"] > 0
+    assert (dvc_root / "reports/figures/world_samples.png").stat().st_size > 1000
+
+
+def test_noop_repro_is_fast_and_runs_nothing(runs):
+    dvc_root = runs[0]
+    start = time.perf_counter()
+    log = run(["dvc", "repro"], dvc_root)
+    assert "Running stage" not in log
+    assert time.perf_counter() - start < 30
+
+
+def stale_dvc_stages(root: Path) -> set[str]:
+    status = json.loads(run(["dvc", "status", "--json"], root) or "{}")
+    return set(status)
+
+
+def stale_snakemake_rules(root: Path) -> dict[str, int]:
+    log = run(["snakemake", "--cores", "2", "-n", "tables", "world_figure"], root)
+    rows = re.findall(r"^(\w+)\s+(\d+)$", log, flags=re.M)
+    return {rule: int(n) for rule, n in rows if rule != "total"}
+
+
+def test_one_param_change_reruns_exactly_its_readers(runs):
+    dvc_root, smk_root, _, _ = runs
+    for root in (dvc_root, smk_root):
+        run(["syn2real", "params", "use", "--set", "train_ra.beta=2.0"], root)
+    assert stale_dvc_stages(dvc_root) == {"train_ra@nuscenes-ra-full"}
+    assert stale_snakemake_rules(smk_root) == {"train_ra": 1, "evaluate": 2, "tables": 1}
+    log = run(["dvc", "repro"], dvc_root)
+    ran = set(re.findall(r"Running stage '([^']+)'", log))
+    assert ran == {"train_ra@nuscenes-ra-full", "evaluate@nuscenes-nuscenes-ra-full-single",
+                   "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"}

@@ -1,0 +1,47 @@
+# evaluate@<test>-<models>-<run>-<frames> over dag.evals, then the tables.
+
+EVALS = RUNS["evals"]
+
+
+def eval_outputs(ev):
+    stem = f"reports/metrics/{ev['test']}/{ev['models']}-{ev['run']}-{ev['frames']}"
+    return [stem + ".json", stem + ".tsv"]
+
+
+rule evaluate:
+    message: "Evaluate {wildcards.models}/{wildcards.run} ({wildcards.frames}) on {wildcards.test}"
+    input:
+        raw="data/raw/{test}",
+        index="data/index/{test}",
+        weights="models/{models}/{run}",
+        code=["src/syn2real/evaluation", "src/syn2real/stages/evaluate.py"],
+    output:
+        metrics="reports/metrics/{test}/{models}-{run}-{frames}.json",
+        per_image="reports/metrics/{test}/{models}-{run}-{frames}.tsv",
+    params:
+        tracked=tracked("evaluate"),
+        split=lambda wc: EVALS[f"{wc.test}-{wc.models}-{wc.run}-{wc.frames}"]["split"],
+    log:
+        "logs/evaluate/{test}-{models}-{run}-{frames}.log",
+    wildcard_constraints:
+        test=one_of(RUNS["datasets"]),
+        models=one_of(RUNS["train_datasets"]),
+        frames="single|multi|mono",
+    shell:
+        "syn2real evaluate --test {wildcards.test} --split {params.split} --weights {input.weights}"
+        " --frames {wildcards.frames} --out {output.metrics} 2>&1 | tee {log}"
+
+
+rule tables:
+    message: "The paper's tables from our metrics"
+    input:
+        metrics=[path for ev in EVALS.values() for path in eval_outputs(ev)],
+        code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
+    output:
+        tables=directory("reports/tables"),
+    params:
+        tracked=tracked("tables"),
+    log:
+        "logs/tables.log",
+    shell:
+        "syn2real tables --metrics reports/metrics --out {output.tables} 2>&1 | tee {log}"
