@@ -32,7 +32,8 @@ def test_pseudo_label_loss_identical_is_zero() -> None:
 @pytest.mark.parametrize(("denominator", "expected"), [("student", 0.1 / 1.1), ("teacher", 0.1)])
 def test_pseudo_label_loss_ten_percent_offset(denominator: str, expected: float) -> None:
     teacher = _depth(1)
-    assert depth_pseudo_label_loss(1.1 * teacher, teacher, denominator=denominator).item() == pytest.approx(expected, rel=1e-5)
+    loss = depth_pseudo_label_loss(1.1 * teacher, teacher, denominator=denominator)
+    assert loss.item() == pytest.approx(expected, rel=1e-5)
 
 
 def test_pseudo_label_loss_averages_scales_and_applies_weight() -> None:

@@ -133,6 +133,7 @@ def test_kl_zero_for_equal_distributions() -> None:
     assert kl_prior_loss(p, p, direction="code").item() == pytest.approx(0.0, abs=1e-7)
 
 
+@pytest.mark.filterwarnings("ignore:reduction. 'mean' divides")
 def test_kl_two_bin_hand_values() -> None:
     p_adv, p_day = torch.tensor([0.25, 0.75]), torch.tensor([0.5, 0.5])
     paper = 0.25 * math.log(0.25 / 0.5) + 0.75 * math.log(0.75 / 0.5)

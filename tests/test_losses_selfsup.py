@@ -56,7 +56,8 @@ def test_ssim_constant_offset_matches_formula() -> None:
 
 def test_ssim_matches_independent_windowed_formula() -> None:
     g = torch.Generator().manual_seed(1)
-    x, y = torch.rand(1, 1, 5, 6, generator=g, dtype=torch.float64), torch.rand(1, 1, 5, 6, generator=g, dtype=torch.float64)
+    x = torch.rand(1, 1, 5, 6, generator=g, dtype=torch.float64)
+    y = torch.rand(1, 1, 5, 6, generator=g, dtype=torch.float64)
     expected = _ssim_numpy(x[0, 0].numpy(), y[0, 0].numpy())
     np.testing.assert_allclose(ssim(x, y)[0, 0].numpy(), expected, rtol=1e-10, atol=1e-12)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
 import torch
 
 from syn2real.errors import UserError
@@ -35,13 +36,14 @@ def load_model(weights: str | Path, params: dict, device: torch.device, *, chann
     return model
 
 
-def make_loader(index_dir: str | Path, split: str, frames: str, params: dict, batch_size: int,
+def make_loader(index: pd.DataFrame, root: str | Path, frames: str, params: dict, batch_size: int,
                 num_workers: int) -> torch.utils.data.DataLoader:
     """Unaugmented, ordered batches of one split (frame -1 loaded only for multi-frame)."""
     from syn2real.data.dataset import DepthDataset
 
+    data = params["data"]
     frame_ids = (0, -1) if frames == "multi" else (0,)
-    dataset = DepthDataset(index_dir, split, params["data"], frame_ids=frame_ids, num_scales=1,
-                           augment=False)
+    dataset = DepthDataset(index, root, height=data.height, width=data.width, num_scales=1,
+                           frame_ids=frame_ids, train=False)
     return torch.utils.data.DataLoader(dataset, batch_size=batch_size, shuffle=False, drop_last=False,
                                        num_workers=num_workers)

@@ -39,9 +39,9 @@ class DepthDiscriminator(nn.Module):
         channels_in = 1
         for i in range(num_layers):
             channels_out = base_channels * 2**i
+            # No normalisation layers: instance norm would hide the absolute depth level, which is
+            # exactly where adverse predictions differ from daytime ones (paper Fig. 3c-d).
             layers.append(nn.Conv2d(channels_in, channels_out, 4, stride=2, padding=1))
-            if i > 0:  # no normalisation on the input layer (pix2pix)
-                layers.append(nn.InstanceNorm2d(channels_out, affine=True))
             layers.append(nn.LeakyReLU(LEAKY_SLOPE))
             channels_in = channels_out
         layers.append(nn.Conv2d(channels_in, 1, 3, padding=1))

@@ -266,10 +266,11 @@ class ResnetEncoderMatching(nn.Module):
     def _high_level(self, f1: Tensor, look1: Tensor, f2: Tensor, T: Tensor, K4: Tensor, iK4: Tensor,
                     edge: EdgeMask) -> Tensor:
         with torch.no_grad():  # reverse matching: the lookup frame's own matching-aware layer-2 features
-            T_inv = torch.linalg.inv(T.float())
-            volume, confidence = self._volume(look1, f1.detach(), T_inv, K4, iK4, None)
+            none = _no_pose(T, None)
+            eye = torch.eye(4, dtype=torch.float32, device=T.device).expand_as(T)
+            T_inv = torch.linalg.inv(torch.where(none[:, None, None], eye, T.float()))
+            volume, confidence = self._volume(look1, f1.detach(), T_inv, K4, iK4, none)
             look2 = self.layer2(self._reduce(look1, volume * confidence))
-        h8, w8 = f2.shape[-2:]
-        sx, sy = w8 / K4.new_tensor(f1.shape[-1]).item(), h8 / K4.new_tensor(f1.shape[-2]).item()
+        sx, sy = f2.shape[-1] / f1.shape[-1], f2.shape[-2] / f1.shape[-2]
         K8, iK8 = scale_intrinsics(K4, sx, sy), scale_inv_intrinsics(iK4, sx, sy)
         return high_level_volume(f2, look2, T, K8, iK8, self.hl_depth_bins, edge)

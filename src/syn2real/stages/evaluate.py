@@ -34,17 +34,16 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def read_split(index_dir: Path, split: str) -> pd.DataFrame:
-    """The rows of one index split; a missing or empty split is a DataError naming the fix."""
-    path = index_dir / f"{split}.csv"
-    if not path.is_file():
-        raise DataError(f"index file '{path}' does not exist; run `syn2real split` for this dataset first "
-                        f"(or pass --index).")
-    rows = pd.read_csv(path)
+def read_split(index_dir: Path, split: str) -> tuple[pd.DataFrame, Path]:
+    """The rows of one index split and their root; an empty split is a DataError naming the fix."""
+    from syn2real.data.dataset import load_index
+
+    rows, root = load_index(index_dir, split, require_rows=False)
     if rows.empty:
-        raise DataError(f"split '{split}' in '{path}' has no rows; check split.fractions in params.yaml "
-                        f"(a 0 fraction writes the split empty) or evaluate another split.")
-    return rows
+        raise DataError(f"split '{split}' in '{index_dir / (split + '.csv')}' has no rows; check "
+                        f"split.fractions in params.yaml (a 0 share writes the split empty) or evaluate "
+                        f"another split.")
+    return rows, root
 
 
 def pick_samples(conditions: pd.Series, per_condition: int) -> frozenset[int]:
@@ -95,13 +94,13 @@ def main(argv: list[str]) -> int:
     ev = params["evaluate"]
     protocol = _protocol(params, args.test)
     index_dir = Path(args.index or f"data/index/{args.test}")
-    index_rows = read_split(index_dir, args.split)
+    index_rows, root = read_split(index_dir, args.split)
 
     from syn2real.evaluation.loading import load_model, make_loader  # heavy imports only when needed
 
     device = torch.device(args.device)
     model = load_model(args.weights, params, device, channels_last=ev.channels_last)
-    loader = make_loader(index_dir, args.split, args.frames, params, ev.batch_size, ev.num_workers)
+    loader = make_loader(index_rows, root, args.frames, params, ev.batch_size, ev.num_workers)
     rows, samples = run_evaluation(model, loader, args.frames, protocol, device=device, precision=ev.precision,
                                    sample_indices=pick_samples(index_rows["condition"], ev.figure_samples))
     if not rows:

@@ -1,0 +1,110 @@
+"""`syn2real predict`: depth for your own images from any Manydepth-format weights folder.
+
+One image gives a single-frame prediction (both network inputs the same frame, pose net on (I0, I0)); with
+``--prev`` the previous frame is the lookup and the model predicts the pose (multi-frame); ``--mono`` uses the
+single-frame teacher network. Writes ``<stem>_depth.png`` (inverse depth through magma, near = bright) and
+``<stem>_depth.npy`` (float32 metres at the input image's resolution).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+
+from syn2real.errors import UserError
+from syn2real.evaluation.inference import predict_depth
+from syn2real.evaluation.metrics import upsample_to
+from syn2real.io import write_bytes
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="syn2real predict", description=__doc__)
+    ap.add_argument("--weights", required=True, help="Manydepth-format weights folder")
+    ap.add_argument("--image", required=True, help="image to predict (any format OpenCV reads)")
+    ap.add_argument("--prev", default=None, help="previous frame, for a multi-frame prediction")
+    ap.add_argument("--mono", action="store_true", help="use the single-frame (mono teacher) network")
+    ap.add_argument("--out-dir", required=True)
+    ap.add_argument("--hfov-deg", type=float, default=70.0,
+                    help="horizontal field of view of your camera (square pixels, centred principal point)")
+    ap.add_argument("--params", default="params.yaml", help="params file (model section, network size)")
+    ap.add_argument("--device", default="cpu")
+    return ap.parse_args(argv)
+
+
+def read_image(path: str | Path) -> np.ndarray:
+    """RGB uint8 (H, W, 3); an unreadable or missing file raises UserError naming it."""
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise UserError(f"cannot read image '{path}': the file is missing, not an image or corrupt; pass a "
+                        f"PNG/JPEG file that opens in an image viewer.")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def intrinsics(height: int, width: int, hfov_deg: float) -> torch.Tensor:
+    """Pinhole K (4, 4) at the network size from a horizontal field of view (square pixels)."""
+    f = (width / 2) / math.tan(math.radians(hfov_deg) / 2)
+    K = torch.eye(4)
+    K[0, 0], K[1, 1], K[0, 2], K[1, 2] = f, f, (width - 1) / 2, (height - 1) / 2
+    return K
+
+
+def make_batch(image: np.ndarray, prev: np.ndarray | None, size: tuple[int, int], hfov_deg: float) -> dict:
+    """A one-sample batch with the DepthDataset keys the model reads."""
+    h, w = size
+
+    def tensor(img: np.ndarray) -> torch.Tensor:
+        img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
+        return torch.from_numpy(img).permute(2, 0, 1).float().div(255)[None]
+
+    K = intrinsics(h, w, hfov_deg)
+    batch = {("color", 0, 0): tensor(image), ("K", 0): K[None], ("inv_K", 0): torch.linalg.inv(K)[None]}
+    if prev is not None:
+        batch[("color", -1, 0)] = tensor(prev)
+    return batch
+
+
+def predict_file(model, image: np.ndarray, prev: np.ndarray | None, size: tuple[int, int], hfov_deg: float,
+                 mono: bool = False) -> np.ndarray:
+    """Depth (H, W) float32 metres at the input's resolution."""
+    frames = "mono" if mono else "multi" if prev is not None else "single"
+    batch = {k: v.to(next(model.parameters()).device) for k, v in make_batch(image, prev, size, hfov_deg).items()}
+    with torch.inference_mode():
+        depth = predict_depth(model, batch, frames).float()
+    return upsample_to(depth, image.shape[:2])[0, 0].cpu().numpy().astype(np.float32)
+
+
+def network_size(model, params: dict) -> tuple[int, int]:
+    """The size the weights were trained at (encoder.pth height/width) or, failing that, data.height/width."""
+    h, w = getattr(model, "height", None), getattr(model, "width", None)
+    return (int(h), int(w)) if h and w else (params["data"].height, params["data"].width)
+
+
+def main(argv: list[str]) -> int:
+    args = parse_args(argv)
+    from syn2real.config import load_params
+    from syn2real.evaluation.loading import load_model
+    from syn2real.report.figures import colorize_depth
+
+    image = read_image(args.image)
+    prev = read_image(args.prev) if args.prev else None
+    if prev is not None and prev.shape != image.shape:
+        raise UserError(f"'{args.prev}' is {prev.shape[1]}x{prev.shape[0]} but '{args.image}' is "
+                        f"{image.shape[1]}x{image.shape[0]}; both frames must come from the same camera.")
+    params = load_params(args.params)
+    model = load_model(args.weights, params, torch.device(args.device))
+    depth = predict_file(model, image, prev, network_size(model, params), args.hfov_deg, args.mono)
+    out, stem = Path(args.out_dir), Path(args.image).stem
+    buf = io.BytesIO()
+    np.save(buf, depth)
+    write_bytes(out / f"{stem}_depth.npy", buf.getvalue())
+    ok, png = cv2.imencode(".png", cv2.cvtColor(colorize_depth(depth), cv2.COLOR_RGB2BGR))
+    write_bytes(out / f"{stem}_depth.png", png.tobytes())
+    print(f"wrote {out / (stem + '_depth.png')} and {out / (stem + '_depth.npy')} "
+          f"(median depth {float(np.median(depth)):.2f} m)")
+    return 0

@@ -1,0 +1,8 @@
+# Local profile: `snakemake --workflow-profile workflow/profiles/local tables`.
+# Training rules ask for all cores and one `gpu` resource, so two trainings never share a machine or GPU.
+cores: 2
+resources:
+  - gpu=1
+printshellcmds: true
+rerun-incomplete: true
+keep-going: false
