@@ -168,7 +168,7 @@ train_day:
   smoothness_weight: 1.0e-3    # edge-aware smoothness on mean-normalised disparity
   velocity_weight: 0.02        # md4all velocity loss | |t_pred| - |t_gt| |
   consistency: true            # Manydepth consistency loss against the mono teacher
-  freeze_teacher_epoch: 6      # Manydepth freezes the mono teacher and pose net at this epoch
+  freeze_teacher_epoch: 6      # implemented: from this epoch the mono teacher and pose net are frozen (eval, no grad)
   static_camera_p: 0.25        # Manydepth static-camera augmentation (lookup := current frame)
   zero_pose_p: 0.25            # Manydepth zero-pose augmentation (cost volume skipped)
 
@@ -184,6 +184,8 @@ train_sa:
   epochs: 4
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
   cv_edge_mask: fixed          # fixed | official (the authors' H/W-swapped edge mask; see official-implementation.md)
+  static_camera_p: 0.25        # student-only Manydepth static-camera augmentation (authors' SA/RA: 0.25)
+  zero_pose_p: 0.25            # student-only zero-pose augmentation (authors: 0.25; teachers never augmented)
   variants:
     sa-ld: {w_d: 1.0, w_cv: 0.0, w_T: 0.0, w_feat: 0.0}     # L_d only: the paper's "Manydepth + md4all"
     sa-feat: {w_d: 1.0, w_cv: 0.0, w_T: 0.0, w_feat: 1.0}   # L_d + L_feat ablation
@@ -199,6 +201,8 @@ train_ra:
   kl_weight: 0.01              # alpha_2 (paper 0.01; code 0.001 nuScenes)
   kl_direction: paper          # paper KL(P_adv||P_day) | code KL(P_day||P_adv)/N (F.kl_div 'mean')
   gan_weight: 0.01             # weight of the depth-map discriminator loss in ra-gan
+  static_camera_p: 0.25        # student-only static-camera augmentation (as train_sa)
+  zero_pose_p: 0.25            # student-only zero-pose augmentation (as train_sa)
   variants:
     ra-plain: {reweight: false, prior: none}   # pseudo-labels only (W = 1), no prior
     ra-cr: {reweight: true, prior: none}       # consistency reweighting

@@ -151,3 +151,16 @@ def test_kl_empty_bins_stay_finite_and_prior_gets_no_gradient() -> None:
         loss.backward()
         assert torch.isfinite(loss) and torch.isfinite(p_adv.grad).all()
     assert p_day.grad is None
+
+
+def test_autocast_region_does_not_change_value_or_gradient() -> None:
+    depth = _depths(10, (1, 1, 8, 8)).requires_grad_()
+    reference = depth.detach().clone().requires_grad_()
+    prior = torch.full((100,), 0.01)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        loss = kl_prior_loss(soft_histogram(depth), prior)
+        loss.backward()
+    expected = kl_prior_loss(soft_histogram(reference), prior)
+    expected.backward()
+    torch.testing.assert_close(loss, expected)
+    torch.testing.assert_close(depth.grad, reference.grad)

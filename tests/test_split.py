@@ -135,3 +135,42 @@ def test_cli_errors_name_the_path(raw, tmp_path):
         split_stage.main(["--dataset", "nuscenes", "--raw", str(broken), "--out", str(out),
                           "--params", str(PARAMS)])
     assert not out.exists() and not list(tmp_path.glob(".tmp-*"))
+
+
+def test_real_source_dispatches_to_adapter_and_resolves_computed_gt(raw, tmp_path, monkeypatch):
+    import sys
+    import types
+
+    import cv2
+    import yaml
+
+    from syn2real.data.dataset import DepthDataset, load_index
+
+    samples = index_lib.build_samples(_frames(raw), "depth")
+    calls = {}
+
+    def build_index(root, split_params, dataset, gt_dir):
+        calls.update(root=root, dataset=dataset)
+        (gt_dir / "cam").mkdir(parents=True)
+        cv2.imwrite(str(gt_dir / "cam" / "g.png"), np.full((16, 32), 512, np.uint16))  # 2 m everywhere
+        train = samples.iloc[:2].assign(depth_gt="gt/cam/g.png", condition_fine="day-clear")
+        return {"train": train, "val": samples.iloc[2:3].assign(condition_fine="day-clear")}
+
+    monkeypatch.setitem(sys.modules, "syn2real.data.sources.nuscenes",
+                        types.SimpleNamespace(build_index=build_index))
+    fake_raw = tmp_path / "raw"
+    fake_raw.mkdir()
+    (fake_raw / "SOURCE.json").write_text(json.dumps({"source": "real", "root": str(raw)}))
+    params = yaml.safe_load(PARAMS.read_text())
+    params["data"]["source"] = "real"
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    out = tmp_path / "index"
+    split_stage.main(["--dataset", "nuscenes", "--raw", str(fake_raw), "--out", str(out),
+                      "--params", str(tmp_path / "params.yaml")])
+    assert calls == {"root": raw, "dataset": "nuscenes"}
+    assert json.loads((out / "meta.json").read_text())["root"] == str(raw)
+    table, root = load_index(out, "train")
+    assert list(table.columns[:16]) == list(index_lib.INDEX_COLUMNS) and "condition_fine" in table.columns
+    item = DepthDataset(table, root, height=16, width=32, num_scales=1, train=False)[0]
+    assert float(item["depth_gt"].min()) == float(item["depth_gt"].max()) == 2.0
+    assert pd.read_csv(out / "test.csv").empty

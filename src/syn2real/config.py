@@ -188,6 +188,8 @@ class SAVariant:
 class TrainSAParams:
     cv_edge_mask: Literal["fixed", "official"]
     epochs: int = spec(ge=1)
+    static_camera_p: float = spec(ge=0, le=1)
+    zero_pose_p: float = spec(ge=0, le=1)
     mix: dict[str, float]
     variants: dict[str, SAVariant]
 
@@ -208,6 +210,8 @@ class TrainRAParams:
     epsilon: float = spec(ge=0)
     kl_weight: float = spec(ge=0)
     gan_weight: float = spec(ge=0)
+    static_camera_p: float = spec(ge=0, le=1)
+    zero_pose_p: float = spec(ge=0, le=1)
     variants: dict[str, RAVariant]
 
 

@@ -105,7 +105,7 @@ def cycle_step(nets: Mapping[str, nn.Module], opt_g: torch.optim.Optimizer, opt_
     opt_d.zero_grad(set_to_none=True)
     d_loss.backward()
     opt_d.step()
-    return {"adv": float(adv), "cycle": float(cycle), "disc": float(d_loss)}
+    return {"adv": adv.item(), "cycle": cycle.item(), "disc": d_loss.item()}
 
 
 def fit_condition(day: torch.Tensor, adverse: torch.Tensor, *, epochs: int, size: int,

@@ -48,6 +48,7 @@ from syn2real.errors import DataError, UserError
 
 FRAME_COLUMN = {0: "image", -1: "image_prev", 1: "image_next"}
 POSE_COLUMN = {-1: "T_prev", 1: "T_next"}
+GT_PREFIX = "gt/"  # depth_gt computed by the split stage, relative to the index folder
 # Override hook: (row, generator) -> (condition, {frame column: image path}) or None to keep the real image.
 ImageOverride = Callable[[Mapping, torch.Generator], "tuple[str, Mapping[str, Path]] | None"]
 _STR_COLUMNS = {c: str for c in ("scene", "condition", "image", "image_prev", "image_next", "depth_gt",
@@ -62,13 +63,19 @@ def read_index_csv(path: Path) -> pd.DataFrame:
 
 
 def load_index(index_dir: Path, split: str, *, require_rows: bool = True) -> tuple[pd.DataFrame, Path]:
-    """Read `<index_dir>/<split>.csv` and the root its paths are relative to (from `meta.json`)."""
+    """Read `<index_dir>/<split>.csv` and the root its paths are relative to (from `meta.json`).
+
+    `depth_gt` values starting with `gt/` are GT maps the split stage computed into the index folder (real
+    datasets' projected LiDAR); they are returned as absolute paths, which `root / path` leaves unchanged.
+    """
     index_dir = Path(index_dir)
     meta_path = index_dir / "meta.json"
     if not meta_path.is_file():
         raise DataError(f"'{meta_path}' is missing; run `dvc repro split` (or `syn2real split`).")
     root = Path(json.loads(meta_path.read_text())["root"])
     table = read_index_csv(index_dir / f"{split}.csv")
+    computed = table["depth_gt"].str.startswith(GT_PREFIX)
+    table.loc[computed, "depth_gt"] = [str(index_dir.resolve() / v) for v in table.loc[computed, "depth_gt"]]
     if require_rows and table.empty:
         raise DataError(f"split '{split}' of '{index_dir}' has no samples (its split.fractions share is 0 or "
                         f"every frame was static); raise 'split.fractions.<ds>.{split}' in params.yaml.")

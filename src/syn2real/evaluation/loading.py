@@ -36,14 +36,23 @@ def load_model(weights: str | Path, params: dict, device: torch.device, *, chann
     return model
 
 
-def make_loader(index: pd.DataFrame, root: str | Path, frames: str, params: dict, batch_size: int,
+def network_size(model: Any, params: dict) -> tuple[int, int]:
+    """The input size the weights were trained at (encoder.pth height/width), else data.height/width.
+
+    A foreign folder (e.g. the authors' 320x576 nuScenes model) must see images at its own size, whatever
+    params.yaml says.
+    """
+    h, w = getattr(model, "height", None), getattr(model, "width", None)
+    return (int(h), int(w)) if h and w else (params["data"].height, params["data"].width)
+
+
+def make_loader(index: pd.DataFrame, root: str | Path, frames: str, size: tuple[int, int], batch_size: int,
                 num_workers: int) -> torch.utils.data.DataLoader:
-    """Unaugmented, ordered batches of one split (frame -1 loaded only for multi-frame)."""
+    """Unaugmented, ordered batches of one split at network size (frame -1 loaded only for multi-frame)."""
     from syn2real.data.dataset import DepthDataset
 
-    data = params["data"]
     frame_ids = (0, -1) if frames == "multi" else (0,)
-    dataset = DepthDataset(index, root, height=data.height, width=data.width, num_scales=1,
-                           frame_ids=frame_ids, train=False)
+    dataset = DepthDataset(index, root, height=size[0], width=size[1], num_scales=1, frame_ids=frame_ids,
+                           train=False)
     return torch.utils.data.DataLoader(dataset, batch_size=batch_size, shuffle=False, drop_last=False,
                                        num_workers=num_workers)

@@ -93,7 +93,8 @@ def upsample_to(pred_map: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     four_d = pred_map.dim() == 4
     x = pred_map if four_d else pred_map.reshape(1, 1, *pred_map.shape[-2:])
     if tuple(x.shape[-2:]) != tuple(size):
-        x = F.interpolate(x.float(), size=size, mode="bilinear", align_corners=True)
+        # float64: interpolation weights in float32 put ~1e-7 relative noise into otherwise exact metrics
+        x = F.interpolate(x.double(), size=size, mode="bilinear", align_corners=True)
     return x if four_d else x[0, 0]
 
 

@@ -21,7 +21,10 @@ NUM_BINS = 100  # paper N
 D_MIN = 3.5  # paper d_min (m)
 D_MAX = 80.0  # paper d_max (m)
 SOFTNESS = 1 / 20  # paper a = L / 20
-MAX_ELEMENTS = 2**22  # sigmoid values held at once (x 4 bytes): the chunk size of the histogram
+# Sigmoid values held at once. On a CPU a cache-sized chunk is fastest (2**16: 2x faster than 2**22 on the
+# 2-core box); on a GPU large chunks keep kernel launches few while memory stays bounded (128 MiB).
+MAX_ELEMENTS_CPU = 2**16
+MAX_ELEMENTS_GPU = 2**25
 KL_EPS = 1e-7  # floor inside the logarithms (the code adds 1e-7 before normalising)
 # The authors' code (official-implementation.md §2): centres linspace(d_min, d_max, K), width and bandwidth.
 OFFICIAL_NUSCENES = {"num_centers": 257, "bin_width": 76.5 / 256, "softness": 1 / 2}
@@ -33,6 +36,11 @@ def _pixel_chunks(num_pixels: int, num_edges: int, max_elements: int) -> range:
     return range(0, num_pixels, step)
 
 
+def _sigmoids(x: Tensor, edges: Tensor, bandwidth: float) -> Tensor:
+    """σ((x_i - e_j) / a) as an (E, P) matrix, built in place to keep one buffer per chunk."""
+    return torch.sub(x[None, :], edges[:, None]).div_(bandwidth).sigmoid_()
+
+
 class _MeanSigmoid(torch.autograd.Function):
     """S_j = mean_x σ((x - e_j) / a) for every edge e_j, in float64, chunked over pixels."""
 
@@ -41,8 +49,7 @@ class _MeanSigmoid(torch.autograd.Function):
         sums = torch.zeros(edges.numel(), dtype=torch.float64, device=x.device)
         chunks = _pixel_chunks(x.numel(), edges.numel(), max_elements)
         for start in chunks:
-            part = x[start : start + chunks.step]
-            sums += torch.sigmoid((part[None, :] - edges[:, None]) / bandwidth).sum(1, dtype=torch.float64)
+            sums += _sigmoids(x[start : start + chunks.step], edges, bandwidth).sum(1, dtype=torch.float64)
         ctx.save_for_backward(x, edges)
         ctx.bandwidth, ctx.max_elements = bandwidth, max_elements
         return sums / x.numel()
@@ -54,10 +61,11 @@ class _MeanSigmoid(torch.autograd.Function):
         weights = (grad_out / (x.numel() * ctx.bandwidth)).to(x.dtype)
         grad_x = torch.empty_like(x)
         chunks = _pixel_chunks(x.numel(), edges.numel(), ctx.max_elements)
-        for start in chunks:
-            part = x[start : start + chunks.step]
-            s = torch.sigmoid((part[None, :] - edges[:, None]) / ctx.bandwidth)
-            grad_x[start : start + chunks.step] = weights @ (s * (1 - s))
+        # Backward may run inside the caller's autocast region; a bf16 matmul would lose the fine bins.
+        with torch.autocast(x.device.type, enabled=False):
+            for start in chunks:
+                s = _sigmoids(x[start : start + chunks.step], edges, ctx.bandwidth)
+                grad_x[start : start + chunks.step] = weights @ s.sub_(s * s)  # σ' = σ(1 - σ)
         return grad_x, None, None, None
 
 
@@ -70,7 +78,9 @@ def _flat_pixels(depth: Tensor) -> Tensor:
     return depth.reshape(-1).to(_work_dtype(depth))
 
 
-def _mean_sigmoid(depth: Tensor, edges: Tensor, bandwidth: float, max_elements: int) -> Tensor:
+def _mean_sigmoid(depth: Tensor, edges: Tensor, bandwidth: float, max_elements: int | None) -> Tensor:
+    if max_elements is None:
+        max_elements = MAX_ELEMENTS_CPU if depth.device.type == "cpu" else MAX_ELEMENTS_GPU
     x = _flat_pixels(depth)
     if x.numel() == 0:
         raise UserError("soft histogram of an empty depth map; check the batch and the valid-pixel mask.")
@@ -92,7 +102,7 @@ def bin_centers(
 
 def soft_histogram(
     depth: Tensor, num_bins: int = NUM_BINS, d_min: float = D_MIN, d_max: float = D_MAX,
-    softness: float = SOFTNESS, max_elements: int = MAX_ELEMENTS,
+    softness: float = SOFTNESS, max_elements: int | None = None,
 ) -> Tensor:
     """Differentiable histogram P(n) of all pixels of `depth` pooled together (paper Eq. 10).
 
@@ -102,7 +112,8 @@ def soft_histogram(
         d_min: lower end of the first bin.
         d_max: upper end of the last bin.
         softness: bandwidth a as a fraction of the bin length L (paper 1/20); smaller is closer to hard.
-        max_elements: sigmoid values computed at once (memory bound, not a result-changing setting).
+        max_elements: sigmoid values computed at once (memory only, not the result); None picks one for
+            the device.
 
     Returns:
         P, (N,), float64 accumulated then cast to the promoted input dtype; sums to the share of pixels
@@ -117,7 +128,7 @@ def soft_histogram(
 def official_histogram(
     depth: Tensor, num_centers: int = 257, d_min: float = D_MIN, d_max: float = D_MAX,
     bin_width: float = 76.5 / 256, softness: float = 1 / 2, eps: float = KL_EPS,
-    max_elements: int = MAX_ELEMENTS,
+    max_elements: int | None = None,
 ) -> Tensor:
     """The authors' histogram: centres linspace(d_min, d_max, K), h = (Σ kernel + eps) / pixels, h /= Σ h.
 
@@ -133,7 +144,7 @@ def official_histogram(
         bin_width: L.
         softness: bandwidth τ as a fraction of L.
         eps: added to every bin's pixel sum before normalising.
-        max_elements: chunk size (memory only).
+        max_elements: chunk size (memory only); None picks one for the device.
 
     Returns:
         Probabilities, (K,), summing to 1.

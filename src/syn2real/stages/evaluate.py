@@ -96,11 +96,12 @@ def main(argv: list[str]) -> int:
     index_dir = Path(args.index or f"data/index/{args.test}")
     index_rows, root = read_split(index_dir, args.split)
 
-    from syn2real.evaluation.loading import load_model, make_loader  # heavy imports only when needed
+    from syn2real.evaluation.loading import load_model, make_loader, network_size  # heavy imports only when needed
 
     device = torch.device(args.device)
     model = load_model(args.weights, params, device, channels_last=ev.channels_last)
-    loader = make_loader(index_rows, root, args.frames, params, ev.batch_size, ev.num_workers)
+    loader = make_loader(index_rows, root, args.frames, network_size(model, params), ev.batch_size,
+                         ev.num_workers)
     rows, samples = run_evaluation(model, loader, args.frames, protocol, device=device, precision=ev.precision,
                                    sample_indices=pick_samples(index_rows["condition"], ev.figure_samples))
     if not rows:

@@ -79,16 +79,10 @@ def predict_file(model, image: np.ndarray, prev: np.ndarray | None, size: tuple[
     return upsample_to(depth, image.shape[:2])[0, 0].cpu().numpy().astype(np.float32)
 
 
-def network_size(model, params: dict) -> tuple[int, int]:
-    """The size the weights were trained at (encoder.pth height/width) or, failing that, data.height/width."""
-    h, w = getattr(model, "height", None), getattr(model, "width", None)
-    return (int(h), int(w)) if h and w else (params["data"].height, params["data"].width)
-
-
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
     from syn2real.config import load_params
-    from syn2real.evaluation.loading import load_model
+    from syn2real.evaluation.loading import load_model, network_size
     from syn2real.report.figures import colorize_depth
 
     image = read_image(args.image)

@@ -32,8 +32,12 @@ def _read_source(raw: Path, dataset: str) -> dict:
         raise DataError(f"'{path}' is not valid JSON ({err}); rerun `dvc repro generate`.") from err
 
 
-def build(dataset: str, raw: Path, source: str, split_params) -> tuple[dict[str, pd.DataFrame], str]:
-    """Index tables and the root their paths are relative to, from the adapter of `source`."""
+def build(dataset: str, raw: Path, source: str, split_params, gt_dir: Path) -> tuple[dict[str, pd.DataFrame], str]:
+    """Index tables and the root their paths are relative to, from the adapter of `source`.
+
+    Real adapters write the GT maps they compute (projected LiDAR) into `gt_dir` (`<index folder>/gt`) and
+    point `depth_gt` at them as `gt/<relative path>`, resolved against the index folder (`load_index`).
+    """
     if not raw.is_dir():
         raise DataError(f"raw data folder '{raw}' does not exist; run `syn2real generate --dataset {dataset} "
                         f"--out {raw}` (or `dvc repro generate`).")
@@ -50,7 +54,7 @@ def build(dataset: str, raw: Path, source: str, split_params) -> tuple[dict[str,
     else:
         root = str(raw)
         adapter = importlib.import_module("syn2real.data.sources.procedural")
-    index = adapter.build_index(Path(root), split_params, dataset)
+    index = adapter.build_index(Path(root), split_params, dataset, gt_dir)
     return {split: _check_columns(index.get(split), split, dataset) for split in SPLITS}, root
 
 
@@ -61,15 +65,15 @@ def _check_columns(df: pd.DataFrame | None, split: str, dataset: str) -> pd.Data
     if missing:
         raise DataError(f"the {dataset} adapter returned a '{split}' table without columns {missing}; "
                         f"see docs/contracts.md for the index schema.")
-    return df[list(INDEX_COLUMNS)]
+    # Contract columns first; adapter extras (e.g. `condition_fine` of real data) are kept after them.
+    return df[[*INDEX_COLUMNS, *(c for c in df.columns if c not in INDEX_COLUMNS)]]
 
 
-def write_index(out: Path, index: dict[str, pd.DataFrame], meta: dict) -> None:
-    """Write `{train,val,test}.csv` + `meta.json` as one atomic folder."""
-    with atomic_path(out, directory=True) as tmp:
-        for split in SPLITS:
-            index[split].to_csv(tmp / f"{split}.csv", index=False)
-        (tmp / "meta.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+def write_index(folder: Path, index: dict[str, pd.DataFrame], meta: dict) -> None:
+    """Write `{train,val,test}.csv` + `meta.json` into `folder` (the atomic temp folder)."""
+    for split in SPLITS:
+        index[split].to_csv(folder / f"{split}.csv", index=False)
+    (folder / "meta.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
 
 
 def main(argv: list[str]) -> int:
@@ -80,11 +84,11 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--params", default="params.yaml")
     args = parser.parse_args(argv)
     params = load_params(args.params)
-    index, root = build(args.dataset, args.raw, params["data"].source, params["split"])
-    table = counts(index)
-    meta = {"dataset": args.dataset, "source": params["data"].source, "root": root, "gt_scale": GT_SCALE,
-            "counts": table}
-    write_index(args.out, index, meta)
+    with atomic_path(args.out, directory=True) as tmp:
+        index, root = build(args.dataset, args.raw, params["data"].source, params["split"], tmp / "gt")
+        table = counts(index)
+        write_index(tmp, index, {"dataset": args.dataset, "source": params["data"].source, "root": root,
+                                 "gt_scale": GT_SCALE, "counts": table})
     print(f"{args.dataset}: samples per split x condition -> {args.out}")
     print(counts_table(table))
     return 0

@@ -41,7 +41,7 @@ class Camera:
         u = (np.arange(self.width) + 0.5 - cx) / fx
         v = (np.arange(self.height) + 0.5 - cy) / fy
         d = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones((1, 1))), axis=-1)
-        return d @ self.R.T
+        return (d @ self.R.T).astype(np.float32)
 
     def to_camera(self, X: np.ndarray) -> np.ndarray:
         """World points (..., 3) to camera coordinates (..., 3)."""

@@ -75,12 +75,14 @@ class Vehicles:
 
 @dataclasses.dataclass(frozen=True)
 class Scene:
-    """Static primitives, vehicles, street-lamp light positions (K, 3) and colour, and the style."""
+    """Static primitives, vehicles, street-lamp light positions (K, 3) and colour, front-row buildings
+    (B, 5: side, z0, z1, |front x|, height; for analytic sun shadows), and the style."""
 
     static: Prims
     vehicles: Vehicles
     lamps: np.ndarray
     lamp_color: np.ndarray
+    fronts: np.ndarray
     style: Style
     seed: int
 
@@ -93,8 +95,9 @@ def _facade_param(rng: np.random.Generator, style: Style) -> tuple:
 
 
 def _buildings(pl: PrimList, style: Style, rng: np.random.Generator, front: float, zmax: float,
-               side: int, back: bool) -> None:
-    z = -40.0 - rng.uniform(0, 10)
+               side: int, back: bool) -> list:
+    """One row of building boxes along a street side; returns (side, z0, z1, |front x|, height) rows."""
+    z, rows = -40.0 - rng.uniform(0, 10), []
     hmin, hmax = style.bld_height
     while z < zmax:
         length = rng.uniform(*style.bld_len) * (1.4 if back else 1.0)
@@ -109,7 +112,9 @@ def _buildings(pl: PrimList, style: Style, rng: np.random.Generator, front: floa
         color = color * rng.uniform(0.85, 1.15, 3) ** 0.5
         pl.box((side * x0, -height, z), (side * (x0 + depth), 0.0, z + length), FACADE, color,
                _facade_param(rng, style))
+        rows.append((side, z, z + length, x0, height))
         z += length
+    return rows
 
 
 def _trees(pl: PrimList, style: Style, rng: np.random.Generator, x_line: float, zmax: float, side: int,
@@ -180,14 +185,16 @@ def _gantries(pl: PrimList, style: Style, rng: np.random.Generator, half: float,
         z += style.gantry_spacing * rng.uniform(0.8, 1.2)
 
 
-def _street(pl: PrimList, style: Style, rng: np.random.Generator, zmax: float) -> list:
-    """Sidewalks, buildings, trees, lamps, signs, barriers; returns the lamp bulb positions."""
+def _street(pl: PrimList, style: Style, rng: np.random.Generator, zmax: float) -> tuple[list, np.ndarray]:
+    """Sidewalks, buildings, trees, lamps, signs, barriers; returns lamp bulb positions and the front-row
+    building table (side, z0, z1, |front x|, height)."""
     half = road_half_width(style)
     walk = half + style.sidewalk_w
+    fronts = []
     for side in (-1, 1):
         if style.curb_h > 0:
             pl.box((side * half, -style.curb_h, -60.0), (side * walk, 0.0, zmax + 60), SIDEWALK, (0.36, 0.35, 0.33))
-        _buildings(pl, style, rng, walk, zmax + 60, side, back=False)
+        fronts += _buildings(pl, style, rng, walk, zmax + 60, side, back=False)
         if style.back_row:
             _buildings(pl, style, rng, walk + 10, zmax + 60, side, back=True)
         if style.tree_spacing > 0:
@@ -206,7 +213,7 @@ def _street(pl: PrimList, style: Style, rng: np.random.Generator, zmax: float) -
     if style.gantry_spacing > 0:
         _gantries(pl, style, rng, half, zmax)
     _signs(pl, style, rng, half, zmax)
-    return _lamps(pl, style, rng, half, zmax)
+    return _lamps(pl, style, rng, half, zmax), np.array(fronts, float).reshape(-1, 5)
 
 
 def _lane_traffic(style: Style, rng: np.random.Generator, x: float, direction: int, zmax: float) -> list:
@@ -258,9 +265,9 @@ def build_scene(style: Style, seed_seq: np.random.SeedSequence, ego_x: float, zm
     """Lay out one street for a drive that covers z in [0, zmax - 150]."""
     rng = np.random.default_rng(seed_seq)
     pl = PrimList()
-    bulbs = _street(pl, style, rng, zmax)
+    bulbs, fronts = _street(pl, style, rng, zmax)
     vehicles = _vehicles(style, rng, ego_x, zmax)
-    return Scene(pl.freeze(), vehicles, np.array(bulbs).reshape(-1, 3), np.array(style.lamp_color),
+    return Scene(pl.freeze(), vehicles, np.array(bulbs).reshape(-1, 3), np.array(style.lamp_color), fronts,
                  style, int(rng.integers(0, 2**31)))
 
 

@@ -63,12 +63,21 @@ def screen_boxes(cam: Camera, lo: np.ndarray, hi: np.ndarray, far: float) -> np.
     return rect
 
 
-def _box_t(o: np.ndarray, inv_d: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Entry parameter of rays (.., 3 inverse directions) into one AABB; inf where missed or behind."""
-    t1 = (lo - o) * inv_d
-    t2 = (hi - o) * inv_d
-    tn = np.minimum(t1, t2).max(-1)
-    tf = np.maximum(t1, t2).min(-1)
+def _box_t(o: np.ndarray, inv: tuple[np.ndarray, ...], lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Entry parameter of rays into one AABB (slab test); inf where missed or behind.
+
+    Args:
+        o: (3,) ray origin.
+        inv: three (h, w) planes of inverse ray direction components.
+        lo, hi: (3,) box corners.
+    """
+    tn, tf = None, None
+    for k in range(3):
+        a = (lo[k] - o[k]) * inv[k]
+        b = (hi[k] - o[k]) * inv[k]
+        near, far = np.minimum(a, b), np.maximum(a, b)
+        tn = near if tn is None else np.maximum(tn, near)
+        tf = far if tf is None else np.minimum(tf, far)
     return np.where((tn <= tf) & (tn > NEAR), tn, np.inf)
 
 
@@ -102,8 +111,8 @@ def cast(cam: Camera, prims: Prims, far: float) -> Hits:
     rays = cam.rays()
     t = ground_t(cam, rays)
     pid = np.where(np.isfinite(t), GROUND_ID, SKY_ID).astype(np.int32)
-    with np.errstate(divide="ignore"):
-        inv = 1.0 / np.where(rays == 0, 1e-12, rays)
+    inv_all = 1.0 / np.where(np.abs(rays) < 1e-12, 1e-12, rays)
+    inv = [np.ascontiguousarray(inv_all[..., k]) for k in range(3)]
     rects = screen_boxes(cam, prims.lo, prims.hi, far)
     o = cam.o
     for i in np.flatnonzero((rects[:, 1] > rects[:, 0]) & (rects[:, 3] > rects[:, 2])):
@@ -112,7 +121,7 @@ def cast(cam: Camera, prims: Prims, far: float) -> Hits:
             c = 0.5 * (prims.lo[i] + prims.hi[i])
             ti = _sphere_t(o, rays[v0:v1, u0:u1], c, 0.5 * (prims.hi[i, 0] - prims.lo[i, 0]))
         else:
-            ti = _box_t(o, inv[v0:v1, u0:u1], prims.lo[i], prims.hi[i])
+            ti = _box_t(o, tuple(c[v0:v1, u0:u1] for c in inv), prims.lo[i], prims.hi[i])
         tv = t[v0:v1, u0:u1]
         closer = ti < tv
         tv[closer] = ti[closer]
@@ -121,20 +130,24 @@ def cast(cam: Camera, prims: Prims, far: float) -> Hits:
 
 
 def normals(points: np.ndarray, pid: np.ndarray, prims: Prims) -> np.ndarray:
-    """(N, 3) outward unit normals at hit `points` (N, 3) of primitives `pid` (N,) (GROUND_ID: up)."""
-    n = np.zeros_like(points)
+    """(N, 3) outward unit normals at hit `points` (N, 3) of primitives `pid` (N,) (GROUND_ID: up).
+
+    Box faces are found as the axis where the point lies farthest out relative to the half size.
+    """
+    n = np.zeros(points.shape, np.float32)
     n[:, 1] = -1.0
-    obj = pid >= 0
-    if not obj.any():
+    obj = np.flatnonzero(pid >= 0)
+    if len(obj) == 0:
         return n
-    p, ids = points[obj], pid[obj]
-    lo, hi = prims.lo[ids], prims.hi[ids]
-    dist = np.concatenate([np.abs(p - lo), np.abs(p - hi)], axis=1)  # (n, 6)
-    face = dist.argmin(1)
-    nb = np.zeros_like(p)
-    nb[np.arange(len(p)), face % 3] = np.where(face < 3, -1.0, 1.0)
-    sph = prims.kind[ids] == SPHERE
-    c = 0.5 * (lo + hi)
-    ns = (p - c) / np.maximum(np.linalg.norm(p - c, axis=1, keepdims=True), 1e-9)
-    n[obj] = np.where(sph[:, None], ns, nb)
+    ids = pid[obj]
+    lo, hi = prims.lo[ids].astype(np.float32), prims.hi[ids].astype(np.float32)
+    c, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    r = (points[obj] - c) / np.maximum(half, 1e-4)
+    axis = np.abs(r).argmax(1)
+    rows = np.arange(len(obj))
+    nb = np.zeros_like(r)
+    nb[rows, axis] = np.sign(r[rows, axis])
+    sph = np.flatnonzero(prims.kind[ids] == SPHERE)
+    nb[sph] = r[sph] / np.maximum(np.linalg.norm(r[sph], axis=1, keepdims=True), 1e-6)
+    n[obj] = nb
     return n

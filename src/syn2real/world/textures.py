@@ -12,6 +12,11 @@ import numpy as np
 TILE = 256  # texels per noise tile side
 
 
+def f32(x) -> np.ndarray:
+    """float32 array: shading runs in single precision (halves memory traffic; 8-bit output needs no more)."""
+    return np.asarray(x, dtype=np.float32)
+
+
 def _fractal_tile(rng: np.random.Generator, size: int, beta: float) -> np.ndarray:
     """Tileable 1/f^beta noise via the FFT (periodic by construction), normalised to mean 0.5, std ~0.17."""
     white = rng.standard_normal((size, size))
@@ -48,8 +53,8 @@ class NoiseBank:
                 chunks.append(level.ravel())
                 off += level.size
                 level = level.reshape(level.shape[0] // 2, 2, level.shape[1] // 2, 2).mean(axis=(1, 3))
-            self.offsets.append(np.array(offs))
-            self.sizes.append(np.array(sizes))
+            self.offsets.append(np.array(offs, np.int32))
+            self.sizes.append(np.array(sizes, np.int32))
         self.atlas = np.concatenate(chunks).astype(np.float32)
 
     def sample(self, tile: int, u: np.ndarray, v: np.ndarray, footprint: np.ndarray) -> np.ndarray:
@@ -63,18 +68,22 @@ class NoiseBank:
         Returns:
             (N,) float32 values.
         """
-        level = np.clip(np.floor(np.log2(np.maximum(footprint, 1.0))), 0, self.levels - 1).astype(np.int64)
-        size = self.sizes[tile][level]
+        level = np.clip(np.floor(np.log2(np.maximum(footprint, 1.0))), 0, self.levels - 1).astype(np.int32)
+        mask = self.sizes[tile][level] - 1  # sizes are powers of two: wrap with a bit mask
+        shift = np.log2(mask + 1).astype(np.int32)
         base = self.offsets[tile][level]
-        scale = 1.0 / (2.0 ** level)
+        scale = np.ldexp(1.0, -level)
         x, y = u * scale - 0.5, v * scale - 0.5
         x0, y0 = np.floor(x), np.floor(y)
         fx, fy = (x - x0).astype(np.float32), (y - y0).astype(np.float32)
-        x0, y0 = x0.astype(np.int64) % size, y0.astype(np.int64) % size
-        x1, y1 = (x0 + 1) % size, (y0 + 1) % size
+        x0 = (x0 % 65536).astype(np.int32)
+        y0 = (y0 % 65536).astype(np.int32)
+        x1, y1 = (x0 + 1) & mask, (y0 + 1) & mask
+        x0, y0 = x0 & mask, y0 & mask
+        r0, r1 = base + (y0 << shift), base + (y1 << shift)
         a = self.atlas
-        top = a[base + y0 * size + x0] * (1 - fx) + a[base + y0 * size + x1] * fx
-        bot = a[base + y1 * size + x0] * (1 - fx) + a[base + y1 * size + x1] * fx
+        top = a[r0 + x0] * (1 - fx) + a[r0 + x1] * fx
+        bot = a[r1 + x0] * (1 - fx) + a[r1 + x1] * fx
         return top * (1 - fy) + bot * fy
 
 
@@ -83,7 +92,7 @@ def hash01(*keys: np.ndarray) -> np.ndarray:
     acc = np.zeros(np.broadcast(*keys).shape, dtype=np.float64)
     for i, k in enumerate(keys):
         acc = acc + np.asarray(k, dtype=np.float64) * (12.9898 + 41.233 * i)
-    return np.mod(np.sin(np.mod(acc, 6283.185307)) * 43758.5453, 1.0)
+    return np.mod(np.sin(np.mod(acc, 6283.185307)) * 43758.5453, 1.0).astype(np.float32)
 
 
 def box_cover(x: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray, width: np.ndarray) -> np.ndarray:

@@ -41,8 +41,12 @@ def read_frames(raw: Path, dataset: str) -> pd.DataFrame:
     return frames
 
 
-def build_index(root: Path, split_params: SplitParams, dataset: str) -> dict[str, pd.DataFrame]:
-    """Index tables of one embedded-world preset; paths stay relative to `root` (the raw folder)."""
+def build_index(root: Path, split_params: SplitParams, dataset: str,
+                gt_dir: Path | None = None) -> dict[str, pd.DataFrame]:
+    """Index tables of one embedded-world preset; paths stay relative to `root` (the raw folder).
+
+    `gt_dir` is unused (the world renders its own GT next to the images); it keeps the adapters' interface.
+    """
     if dataset not in split_params.fractions:
         raise DataError(f"params key 'split.fractions.{dataset}' is missing; add the train/val/test shares "
                         f"of '{dataset}' to params.yaml.")

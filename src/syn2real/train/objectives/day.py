@@ -61,7 +61,8 @@ class DayObjective(ModuleObjective):
         cur = batch[("color_aug", 0, 0)]
         source = torch.cat([batch[("color_aug", -1, 0)], batch[("color_aug", 1, 0)]])
         with torch.set_grad_enabled(not self.teacher_frozen and torch.is_grad_enabled()):
-            T = self.model.predict_pose(source, torch.cat([cur, cur]))[-1]
+            previous = torch.arange(2 * cur.shape[0], device=cur.device) < cur.shape[0]
+            T = self.model.predict_pose(source, torch.cat([cur, cur]), previous=previous)[-1]
         T_prev, T_next = T.float().chunk(2)
         return {-1: T_prev, 1: T_next}
 
@@ -106,14 +107,12 @@ class DayObjective(ModuleObjective):
                      identity: Tensor, augmented: Tensor) -> dict[str, Tensor]:
         depths = self._full_res_depths(multi)
         keep = torch.ones_like(depths[0])
-        if "lowest_cost" in multi:  # Manydepth's matching mask: argmin-cost depth vs mono depth
-            lowest = F.interpolate(multi["lowest_cost"].float().reshape(keep.shape[0], 1, *multi["lowest_cost"]
-                                   .shape[-2:]), size=keep.shape[-2:], mode="nearest")
-            keep = consistency.matching_mask(mono_depths[0], lowest)
+        if "lowest_cost" in multi:  # Manydepth's matching mask: best-bin depth vs mono depth
+            lowest = F.interpolate(multi["lowest_cost"].float(), size=keep.shape[-2:], mode="nearest")
+            keep = consistency.matching_mask(mono_depths[0], 1.0 / lowest.clamp_min(1e-6))
         confidence = multi.get("confidence")
         if confidence is not None:
-            confidence = F.interpolate(confidence.float().reshape(keep.shape[0], 1, *confidence.shape[-2:]),
-                                       size=keep.shape[-2:], mode="nearest")
+            confidence = F.interpolate(confidence.float(), size=keep.shape[-2:], mode="nearest")
         keep, _ = consistency.multi_frame_masks(keep, confidence, augmented)
         photo, cons_mask = [], None
         for s, depth in enumerate(depths):

@@ -17,7 +17,8 @@ import torch
 from torch import Tensor
 
 from syn2real.config import PriorParams, RAVariant, SAVariant, TrainRAParams
-from syn2real.losses import adversarial, histogram, reweight
+from syn2real.losses import adversarial, histogram
+from syn2real.losses.reweight import consistency_map, reweight, reweighted_pseudo_label_loss
 from syn2real.train import distributed
 from syn2real.train.objectives.base import ModuleObjective
 from syn2real.train.objectives.sa import STUDENT_PARTS, depths, distill_terms, student_pass, teacher_pass
@@ -48,7 +49,6 @@ class RAObjective(ModuleObjective):
         if variant.prior == "gan":
             self.disc = adversarial.DepthDiscriminator().to(self.device)
             self.disc_opt = torch.optim.Adam(self.disc.parameters(), lr=lr, betas=GAN_BETAS)
-            self.trainable_extra = {"discriminator": self.disc}
 
     def modules(self) -> dict[str, torch.nn.Module]:
         return {**super().modules(), **({"discriminator": self.disc} if self.disc is not None else {})}
@@ -63,9 +63,9 @@ class RAObjective(ModuleObjective):
             depths(day_out, self.num_scales)
         weight = None
         if self.variant.reweight:
-            weight = [reweight.reweight(reweight.consistency_map(s, d, self.p.beta, self.p.denominator),
-                                        self.p.epsilon) for s, d in zip(d_syn, d_day)]
-        return reweight.reweighted_pseudo_label_loss(d_real, d_syn, weight, LD_DENOMINATOR[self.p.denominator])
+            weight = [reweight(consistency_map(s, d, self.p.beta, self.p.denominator), self.p.epsilon)
+                      for s, d in zip(d_syn, d_day)]
+        return reweighted_pseudo_label_loss(d_real, d_syn, weight, LD_DENOMINATOR[self.p.denominator])
 
     def _prior(self, student: dict, day_out: dict, batch: dict) -> Tensor:
         conditions = list(batch["condition"])

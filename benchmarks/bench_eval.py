@@ -1,0 +1,68 @@
+"""Evaluation throughput: frames/s of batched inference + metrics at the network size (default 64x192).
+
+    OMP_NUM_THREADS=2 python benchmarks/bench_eval.py [--height 64 --width 192 --batch 16 --repeats 5]
+
+Times `run_evaluation` (networks under inference_mode + per-image metrics at a 128x384 GT, upsampled
+bilinearly) on in-memory batches, so the number excludes PNG decoding; fp32 and bf16 autocast, with and
+without channels-last, for single-frame, multi-frame and mono. A random-weight ResNet-18 model costs the same
+as a trained one. Target: >= 50 frames/s single-frame at 64x192 on the project's 2-core CPU.
+Writes reports/benchmarks/eval.tsv.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import median_time, write_tsv  # noqa: E402
+
+from syn2real.config import load_params  # noqa: E402
+from syn2real.evaluation.inference import EvalProtocol, run_evaluation  # noqa: E402
+from syn2real.models import build_model  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def make_batch(n: int, h: int, w: int) -> dict:
+    K = torch.tensor([[0.7 * w, 0, (w - 1) / 2, 0], [0, 0.7 * w, (h - 1) / 2, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    return {("color", 0, 0): torch.rand(n, 3, h, w), ("color", -1, 0): torch.rand(n, 3, h, w),
+            ("K", 0): K.repeat(n, 1, 1), ("inv_K", 0): torch.linalg.inv(K).repeat(n, 1, 1),
+            "depth_gt": torch.rand(n, 1, 2 * h, 2 * w) * 60, "condition": ["day"] * n, "index": torch.arange(n)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--height", type=int, default=64)
+    ap.add_argument("--width", type=int, default=192)
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--batches", type=int, default=2, help="batches per timed run")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    params = load_params(REPO / "params.yaml")
+    torch.manual_seed(0)
+    model = build_model(params["model"], args.height, args.width, with_mono=True).eval()
+    batches = [make_batch(args.batch, args.height, args.width) for _ in range(args.batches)]
+    protocol = EvalProtocol("md4all", 0.1, 80.0, 80.0)
+    n_frames = args.batch * args.batches
+    rows = []
+    for channels_last in (False, True):
+        model = model.to(memory_format=torch.channels_last if channels_last else torch.contiguous_format)
+        for precision in ("fp32", "bf16"):
+            for frames in ("single", "multi", "mono"):
+                med, times = median_time(lambda: run_evaluation(model, batches, frames, protocol,
+                                                                precision=precision), repeats=args.repeats)
+                fps = n_frames / med
+                rows.append([frames, precision, channels_last, args.height, args.width, args.batch, med / n_frames
+                             * 1000, fps, min(times) and n_frames / min(times), torch.get_num_threads()])
+                print(f"{frames:6s} {precision} channels_last={channels_last}: {fps:6.1f} frames/s "
+                      f"(median of {args.repeats}, best {n_frames / min(times):.1f})")
+    write_tsv("eval", ["frames", "precision", "channels_last", "height", "width", "batch", "ms_per_frame",
+                       "frames_per_s_median", "frames_per_s_best", "threads"], rows)
+
+
+if __name__ == "__main__":
+    main()

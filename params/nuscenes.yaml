@@ -1,0 +1,62 @@
+# Paper-scale nuScenes profile (CVPR 2025 paper, Sec. 4.1; md4all data protocol). Override file, merged over
+# params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+#   syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes \
+#       --set data.roots.drivingstereo=/data/drivingstereo
+# Folder layouts and what to download: docs/datasets.md.
+dag:
+  train_datasets: [nuscenes]                  # only nuScenes is trained in this profile
+  datasets: [nuscenes, drivingstereo]         # nuScenes (train + val) and DrivingStereo (zero-shot test)
+  sa_runs:                                    # the paper's nuScenes SA variants (Table 4 ablation)
+    nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld}
+    nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat}
+    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}
+  ra_runs:                                    # the paper's nuScenes RA variants
+    nuscenes-ra-plain: {dataset: nuscenes, variant: ra-plain}
+    nuscenes-ra-cr: {dataset: nuscenes, variant: ra-cr}
+    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
+    nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan}
+  evals:                                      # Table 1 (nuScenes val) and Table 3 (DrivingStereo zero-shot)
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
+    nuscenes-nuscenes-day-single: {test: nuscenes, split: val, models: nuscenes, run: day, frames: single}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
+    nuscenes-nuscenes-sa-ld-single: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: single}
+    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: multi}
+    nuscenes-nuscenes-sa-feat-single: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: single}
+    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: multi}
+    nuscenes-nuscenes-sa-cv-single: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: single}
+    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: multi}
+    nuscenes-nuscenes-ra-plain-single: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: single}
+    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: multi}
+    nuscenes-nuscenes-ra-cr-single: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: single}
+    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: multi}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
+    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: multi}
+    nuscenes-nuscenes-ra-gan-single: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: single}
+    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: multi}
+    drivingstereo-nuscenes-day-single: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single}
+    drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single}
+    drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single}
+    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single}
+data:
+  source: real                 # read nuScenes / DrivingStereo in place (data.roots); the embedded world is unused
+  height: 320                  # network input 320x576 (md4all resizes 1600x900 with LANCZOS, no crop)
+  width: 576
+model:
+  num_depth_bins: 128          # cost-volume bins (the authors' released nuScenes encoder has 128)
+  hl_num_bins: 64              # high-level volume bins distilled by L_cv (authors' code: 64)
+train:
+  batch_size: 12               # paper: 12 (global; split across train.devices by DDP)
+  lr: 1.0e-4                   # paper: Adam 1e-4
+  step_size: 5                 # halved every 5 epochs
+  gamma: 0.5
+  num_workers: 8               # JPEG decoding + LANCZOS resize of 1600x900 frames needs worker processes
+train_day:
+  epochs: 20                   # paper / md4all: 20 epochs
+  lr: 1.0e-4                   # paper: 1e-4 for every stage (md4all's own baseline used 2e-4)
+  freeze_teacher_epoch: 15     # Manydepth's default for a 20-epoch schedule
+train_sa:
+  epochs: 20                   # paper: 20 epochs of synthetic adaptation
+train_ra:
+  epochs: 10                   # paper: 10 epochs of real adaptation
+evaluate:
+  num_workers: 8               # loading 900x1600 GT maps for 6019 val images

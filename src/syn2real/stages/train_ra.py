@@ -1,0 +1,48 @@
+"""`syn2real train_ra --variant <v>`: Real Adaptation against frozen day and SA models (paper §3.3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from syn2real.config import ParamsError
+from syn2real.data.dataset import DepthDataset, load_index
+from syn2real.stages.prior import read_prior
+from syn2real.train import setup
+from syn2real.train.loop import fit
+from syn2real.train.objectives.ra import RAObjective
+
+
+def main(argv: list[str]) -> int:
+    parser = setup.base_parser("train_ra", __doc__)
+    parser.add_argument("--variant", required=True, help="a key of train_ra.variants")
+    parser.add_argument("--day", required=True, type=Path, help="day model weights folder")
+    parser.add_argument("--sa", required=True, type=Path, help="SA model weights folder (train_ra.init_from)")
+    parser.add_argument("--prior", required=True, type=Path, help="data/prior/<ds>/dist_day.tsv")
+    args = parser.parse_args(argv)
+    params, info, device = setup.start(args)
+    p, data = params["train_ra"], params["data"]
+    if args.variant not in p.variants:
+        raise ParamsError(f"--variant {args.variant!r} is not in 'train_ra.variants'; choose one of "
+                          f"{sorted(p.variants)}.")
+    variant = p.variants[args.variant]
+    table, root = load_index(args.index, "train")
+    dataset = DepthDataset.from_params(table, root, data, train=True, seed=params["train"].seed)
+    dist_day = torch.tensor(read_prior(args.prior, params["prior"]), dtype=torch.float32) \
+        if variant.prior == "kl" else None
+    objective = RAObjective(setup.load_student(args.sa, params, device), setup.load_frozen(args.sa, params, device),
+                            setup.load_frozen(args.day, params, device), p, variant, prior=params["prior"],
+                            dist_day=dist_day, num_scales=data.num_scales,
+                            cv_edge_mask=params["train_sa"].cv_edge_mask, static_camera_p=p.static_camera_p,
+                            zero_pose_p=p.zero_pose_p, height=data.height, width=data.width,
+                            lr=params["train"].lr)
+    config = {"stage": "train_ra", "variant": args.variant, "dataset": args.dataset,
+              "inputs": setup.file_digest(args.index / "train.csv", args.day, args.sa, args.prior),
+              "ra": {k: v for k, v in setup.sections(params, "train_ra")["train_ra"].items() if k != "variants"},
+              "v": variant.__dict__, **setup.sections(params, "model", "data", "prior")}
+    config["cv_edge_mask"] = params["train_sa"].cv_edge_mask
+    fit(objective, dataset, params["train"], epochs=p.epochs, lr=params["train"].lr, out_dir=args.out,
+        state_dir=setup.state_dir(args), config=config, progress=not args.no_progress,
+        summary={"stage": "train_ra", "variant": args.variant, "samples": len(dataset)})
+    return 0

@@ -1,0 +1,79 @@
+"""Shared set-up of the training stages: params, process group, device, run fingerprint, model loading."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from syn2real.config import load_params
+from syn2real.errors import UserError
+from syn2real.train import distributed
+from syn2real.train.distributed import DistInfo
+from syn2real.train.loop import seed_everything
+
+
+def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=f"syn2real {prog}", description=description)
+    parser.add_argument("--dataset", required=True, help="nuscenes | robotcar | drivingstereo")
+    parser.add_argument("--index", required=True, type=Path, help="data/index/<ds>")
+    parser.add_argument("--out", required=True, type=Path, help="weights folder to write (models/<ds>/<run>)")
+    parser.add_argument("--params", default="params.yaml", type=Path)
+    parser.add_argument("--state-dir", type=Path, default=None,
+                        help="resume state folder (default .cache/train/<ds>/<run>)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
+    return parser
+
+
+def start(args: argparse.Namespace) -> tuple[dict[str, Any], DistInfo, torch.device]:
+    """Validate params, join torchrun's process group, seed, pick the device."""
+    params = load_params(args.params)
+    if params["train"].devices > 1 and "WORLD_SIZE" not in os.environ:
+        raise UserError(f"params key 'train.devices' = {params['train'].devices} needs torchrun: run "
+                        f"`torchrun --nproc_per_node {params['train'].devices} -m syn2real.cli ...` with the same "
+                        f"arguments, or set 'train.devices: 1'.")
+    info = distributed.init_from_env()
+    seed_everything(params["train"].seed)
+    return params, info, distributed.default_device(info)
+
+
+def state_dir(args: argparse.Namespace) -> Path:
+    return args.state_dir or Path(".cache") / "train" / args.dataset / args.out.name
+
+
+def file_digest(*paths: Path) -> str:
+    """Content hash of input files (index tables, weights) so changed inputs restart training."""
+    h = hashlib.sha256()
+    for path in paths:
+        for f in sorted(Path(path).rglob("*")) if Path(path).is_dir() else [Path(path)]:
+            if f.is_file() and f.name not in ("curves.tsv", "train.json"):
+                h.update(f.name.encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def sections(params: dict[str, Any], *names: str) -> dict[str, Any]:
+    return {n: dataclasses.asdict(params[n]) for n in names}
+
+
+def load_frozen(folder: Path, params: dict[str, Any], device: torch.device) -> Any:
+    """A weights folder as a model on `device` in eval mode with no gradients."""
+    from syn2real.models import load_weights_folder
+
+    model = load_weights_folder(folder, params["model"]).to(device)
+    model.eval().requires_grad_(False)
+    return model
+
+
+def load_student(folder: Path, params: dict[str, Any], device: torch.device) -> Any:
+    """A weights folder as the trainable student (the mono teacher is not trained in SA/RA)."""
+    from syn2real.models import load_weights_folder
+
+    model = load_weights_folder(folder, params["model"])
+    model.mono_encoder = model.mono_depth = None  # SA/RA weights folders carry no mono network
+    return model.to(device)

@@ -1,0 +1,138 @@
+"""Day / SA / RA objectives on a tiny batch with the real networks: term names, finiteness, gradient flow."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from syn2real.config import ModelParams, PriorParams, RAVariant, SAVariant, TrainDayParams, TrainRAParams
+from syn2real.models import build_model
+from syn2real.train.objectives.day import DayObjective
+from syn2real.train.objectives.ra import RAObjective
+from syn2real.train.objectives.sa import SAObjective
+
+H, W = 64, 96
+MODEL = ModelParams(num_layers=18, pretrained_path=None, cost_volume_mode="dot", min_depth=0.1, max_depth=80.0,
+                    num_depth_bins=8, min_depth_bin=3.5, max_depth_bin=80.0, hl_num_bins=4)
+DAY = TrainDayParams(consistency=True, epochs=1, lr=1e-4, ssim_weight=0.85, smoothness_weight=1e-3,
+                     velocity_weight=0.02, freeze_teacher_epoch=1, static_camera_p=0.25, zero_pose_p=0.25)
+RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", epochs=1, beta=1.0, epsilon=1.0,
+                   kl_weight=0.01, gan_weight=0.01, static_camera_p=0.25, zero_pose_p=0.25, variants={})
+PRIOR = PriorParams(num_bins=10, min_depth=3.5, max_depth=80.0, softness=0.05)
+STUDENT = ("encoder", "depth", "pose_encoder", "pose")
+
+
+def _batch(conditions=("day",)) -> dict:
+    B = len(conditions)  # one sample keeps the CPU test fast; BatchNorm still sees 2x3 values at 1/32
+    g = torch.Generator().manual_seed(0)
+    b = {}
+    for f in (0, -1, 1):
+        for s in range(4):
+            x = torch.rand(B, 3, H >> s, W >> s, generator=g)
+            b[("color", f, s)], b[("color_aug", f, s)] = x, (x * 0.5).clone()
+    K = torch.tensor([[60.0, 0, 47.5, 0], [0, 60, 31.5, 0], [0, 0, 1, 0], [0, 0, 0, 1]]).expand(B, 4, 4).clone()
+    b[("K", 0)], b[("inv_K", 0)] = K, torch.linalg.inv(K)
+    for f in (-1, 1):
+        T = torch.eye(4).expand(B, 4, 4).clone()
+        T[:, 2, 3] = -0.5 * f
+        b[("relative_pose", f)] = T
+    b["condition"] = list(conditions)
+    return b
+
+
+def _model(seed: int, mono: bool = False):
+    torch.manual_seed(seed)
+    return build_model(MODEL, H, W, with_mono=mono)
+
+
+def _grad_norm(module) -> float:
+    return sum(float(p.grad.abs().sum()) for p in module.parameters() if p.grad is not None)
+
+
+def test_day_objective_terms_and_gradients():
+    obj = DayObjective(_model(0, mono=True), DAY, num_scales=4, min_depth=0.1, max_depth=80.0, height=H, width=W)
+    obj.on_epoch_start(0)
+    obj.train_mode()
+    terms = obj.step(_batch())
+    assert list(terms) == ["photo_multi", "photo_mono", "smooth_multi", "smooth_mono", "consistency", "velocity",
+                           "loss"]
+    assert all(torch.isfinite(v) for v in terms.values())
+    torch.testing.assert_close(terms["loss"], sum(v for k, v in terms.items() if k != "loss"))
+    # velocity: | |t_pred| - 0.5 | with t_pred ~ 0 at init is close to 0.02 * 0.5
+    assert 0.0 < float(terms["velocity"].detach()) <= 0.02 * 0.5 + 1e-3
+    terms["loss"].backward()
+    for name in ("encoder", "depth", "pose_encoder", "pose", "mono_encoder", "mono_depth"):
+        assert _grad_norm(obj.trainable[name]) > 0, name
+
+
+def test_day_teacher_freezing_stops_teacher_and_pose_gradients():
+    obj = DayObjective(_model(0, mono=True), DAY, num_scales=4, min_depth=0.1, max_depth=80.0, height=H, width=W)
+    obj.on_epoch_start(1)  # freeze_teacher_epoch = 1
+    obj.train_mode()
+    terms = obj.step(_batch())
+    terms["loss"].backward()
+    assert float(terms["photo_mono"]) == 0 and float(terms["velocity"]) == 0
+    assert not obj.trainable["mono_encoder"].training
+    for name in ("mono_encoder", "mono_depth", "pose_encoder", "pose"):
+        assert _grad_norm(obj.trainable[name]) == 0, name
+    assert _grad_norm(obj.trainable["depth"]) > 0
+
+
+def test_sa_frozen_day_model_gets_no_gradient():
+    variant = SAVariant(1.0, 1.0, 1.0, 0.0)
+    day, student = _model(0), _model(1)
+    obj = SAObjective(student, day, variant, num_scales=4, cv_edge_mask="fixed", static_camera_p=0.25,
+                      zero_pose_p=0.25, height=H, width=W)
+    obj.train_mode()
+    terms = obj.step(_batch())
+    assert set(terms) == {"depth", "cv", "rot", "trans", "feat", "loss"}
+    assert all(torch.isfinite(v) for v in terms.values())
+    assert float(terms["cv"]) > 0 and float(terms["feat"]) == 0  # w_feat = 0: not even computed
+    terms["loss"].backward()
+    assert all(p.grad is None and not p.requires_grad for p in day.parameters())
+    assert _grad_norm(student.encoder) > 0 and _grad_norm(student.depth) > 0
+    # the pose net learns from L_T only (its matching pose is detached)
+    assert _grad_norm(student.pose) > 0
+
+
+def test_sa_identical_student_and_teacher_on_same_images_gives_zero_distillation():
+    day = _model(0)
+    student = _model(0)
+    obj = SAObjective(student, day, SAVariant(1.0, 1.0, 1.0, 1.0), num_scales=4, cv_edge_mask="fixed",
+                      static_camera_p=0.0, zero_pose_p=0.0, height=H, width=W)
+    student.eval()  # same BN statistics as the frozen copy
+    batch = _batch(("day", "rain"))
+    for f in (0, -1, 1):
+        batch[("color_aug", f, 0)] = batch[("color", f, 0)]
+    terms = obj.step(batch)
+    for name in ("depth", "cv", "rot", "trans", "feat"):
+        assert float(terms[name]) == pytest.approx(0.0, abs=1e-6), name
+
+
+@pytest.mark.parametrize("prior", ["kl", "gan"])
+def test_ra_frozen_models_get_no_gradient(prior):
+    day, sa, student = _model(0), _model(1), _model(1)
+    obj = RAObjective(student, sa, day, RA, RAVariant(reweight=True, prior=prior), prior=PRIOR,
+                      dist_day=torch.full((10,), 0.1), num_scales=4, cv_edge_mask="fixed", static_camera_p=0.25,
+                      zero_pose_p=0.25, height=H, width=W, lr=1e-3)
+    obj.train_mode()
+    terms = obj.step(_batch(("day", "night")))
+    assert set(terms) == {"cd", "prior", "cv", "rot", "trans", "loss"}
+    assert all(torch.isfinite(v) for v in terms.values()) and float(terms["prior"]) != 0
+    terms["loss"].backward()
+    for frozen in (day, sa):
+        assert all(p.grad is None for p in frozen.parameters())
+    assert _grad_norm(student.encoder) > 0 and _grad_norm(student.pose) > 0
+    if prior == "gan":
+        before = [p.detach().clone() for p in obj.disc.parameters()]
+        obj.after_step()
+        assert any(not torch.equal(a, p) for a, p in zip(before, obj.disc.parameters()))
+        assert obj.trainable_parameters() == [p for n in STUDENT for p in getattr(student, n).parameters()]
+
+
+def test_ra_no_adverse_sample_means_no_prior_term():
+    day, sa, student = _model(0), _model(1), _model(1)
+    obj = RAObjective(student, sa, day, RA, RAVariant(reweight=False, prior="kl"), prior=PRIOR,
+                      dist_day=torch.full((10,), 0.1), num_scales=4, cv_edge_mask="fixed", static_camera_p=0.0,
+                      zero_pose_p=0.0, height=H, width=W, lr=1e-3)
+    assert float(obj.step(_batch(("day", "day")))["prior"]) == 0.0
