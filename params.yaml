@@ -59,12 +59,12 @@ dag:
 world:
   seed: 0                      # master seed; same seed and params => byte-identical files
   fps: 12.0                    # camera frame rate (nuScenes sweeps are ~12 Hz)
-  oracle_frames: 6             # frames per preset re-rendered under every condition (figures/tests only)
+  oracle_frames: 4             # frames per preset re-rendered under every condition (figures/tests only)
   presets:                     # one entry per dataset preset (names as in dag.datasets)
     nuscenes:                  # nuScenes-like: Boston/Singapore-style boulevard, day / rain / night
       style: boulevard         # town style: boulevard | terrace | highway
       scenes: 24               # number of driving sequences
-      frames_per_scene: 32     # frames per sequence (context frames included)
+      frames_per_scene: 24     # frames per sequence (context frames included; 24 frames = 2 s at 12 Hz)
       height: 128              # rendered image height (px)
       width: 384               # rendered image width (px)
       hfov_deg: 70.0           # horizontal field of view
@@ -76,7 +76,7 @@ world:
     robotcar:                  # RobotCar-like: narrow Oxford-style terraces, day / night, other camera
       style: terrace
       scenes: 16
-      frames_per_scene: 32
+      frames_per_scene: 24
       height: 128
       width: 352
       hfov_deg: 66.0

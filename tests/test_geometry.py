@@ -62,7 +62,8 @@ def test_pure_translation_shifts_by_disparity():
     H, W, fx, z = 8, 32, 16.0, 4.0
     image = torch.arange(W, dtype=torch.float32).expand(1, 1, H, W).clone()
     T = _pose([0, 0, 0], [-1.0, 0, 0])  # X_src = X_tgt - (1, 0, 0): u_src = u - fx / z = u - 4
-    warped = g.warp(image, torch.full((1, 1, H, W), z), T, _K(fx, fx, W / 2, H / 2), torch.linalg.inv(_K(fx, fx, W / 2, H / 2)))
+    K = _K(fx, fx, W / 2, H / 2)
+    warped = g.warp(image, torch.full((1, 1, H, W), z), T, K, torch.linalg.inv(K))
     torch.testing.assert_close(warped[0, 0, :, 4:], image[0, 0, :, :-4], atol=1e-4, rtol=0)
 
 

@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 import pytest
 import torch
 
@@ -9,6 +11,7 @@ from syn2real.evaluation.aggregate import aggregate_rows, condition_groups
 from syn2real.evaluation.metrics import (
     METRIC_NAMES,
     compute_depth_metrics,
+    evaluate_batch,
     evaluate_image,
     evaluate_image_weatherdepth,
     median_scale,
@@ -78,7 +81,7 @@ def test_image_without_valid_gt_is_skipped():
 def test_upsampling_to_gt_resolution_align_corners():
     pred = torch.tensor([[1.0, 3.0]])  # 1 x 2 -> 1 x 5 with align_corners=True: endpoints kept, linear between
     up = upsample_to(pred, (1, 5))
-    assert torch.allclose(up, torch.tensor([[1.0, 1.5, 2.0, 2.5, 3.0]]))
+    assert torch.allclose(up, torch.tensor([[1.0, 1.5, 2.0, 2.5, 3.0]], dtype=up.dtype))
     gt = torch.full((4, 8), 2.0)
     m = evaluate_image(gt, torch.full((1, 2, 4), 2.0), 0.1, 80.0, 80.0, False)
     assert m["abs_rel"] == pytest.approx(0.0, abs=1e-6)
@@ -127,3 +130,38 @@ def test_aggregate_groups_counts_and_median_block():
     assert agg["all"]["a1"] == pytest.approx(0.4)
     assert agg["median_scaled"]["day"]["abs_rel"] == pytest.approx(0.1)
     assert condition_groups("day-clear") == ["day", "clear"]
+
+
+def _numpy_reference(gt, pred, median_scaling):
+    """monodepth2's evaluate_depth.py, image by image, in numpy (an independent implementation)."""
+    out = []
+    for g, p in zip(gt, pred):
+        mask = (g > 0.1) & (g < 80)
+        if not mask.any():
+            out.append(None)
+            continue
+        g, p = g[mask], p[mask]
+        if median_scaling:
+            p = p * np.sort(g)[(len(g) - 1) // 2] / np.sort(p)[(len(p) - 1) // 2]  # torch's lower median
+        p = np.clip(p, 0.1, 80)
+        thresh = np.maximum(g / p, p / g)
+        out.append({"abs_rel": np.mean(np.abs(g - p) / g), "sq_rel": np.mean((g - p) ** 2 / g),
+                    "rmse": np.sqrt(np.mean((g - p) ** 2)), "rmse_log": np.sqrt(np.mean((np.log(g) - np.log(p)) ** 2)),
+                    "a1": np.mean(thresh < 1.25), "a2": np.mean(thresh < 1.25**2), "a3": np.mean(thresh < 1.25**3)})
+    return out
+
+
+@pytest.mark.parametrize("median_scaling", [False, True])
+def test_batched_evaluation_matches_numpy_reference_per_image(median_scaling):
+    gen = torch.Generator().manual_seed(0)
+    gt = torch.rand(3, 1, 6, 10, generator=gen) * 90  # some pixels beyond the cap, some below 0.1 m
+    gt[gt < 5] = 0
+    gt[2] = 0  # no valid pixel: not scored
+    pred = torch.rand(3, 1, 6, 10, generator=gen) * 100 + 0.01
+    scored, got = evaluate_batch(gt, pred, 0.1, 80.0, 80.0, median_scaling)
+    ref = _numpy_reference(gt[:, 0].reshape(3, -1).double().numpy(), pred[:, 0].reshape(3, -1).double().numpy(),
+                           median_scaling)
+    assert scored.tolist() == [r is not None for r in ref] == [True, True, False]
+    for i in range(2):
+        for name in METRIC_NAMES:
+            assert got[name][i].item() == pytest.approx(ref[i][name], rel=1e-9), name

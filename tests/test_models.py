@@ -311,3 +311,22 @@ def test_build_model_rejects_bad_size():
         build_model(_params(), 60, 96, with_mono=False)
     with pytest.raises(UserError, match="min_depth_bin"):
         build_model(dataclasses.replace(_params(), min_depth_bin=90.0), 64, 96, with_mono=False)
+
+
+def test_reflect_pad_equals_torch():
+    from syn2real.models.decoders import reflect_pad1
+
+    x = torch.rand(2, 3, 5, 7)
+    torch.testing.assert_close(reflect_pad1(x), F.pad(x, (1, 1, 1, 1), mode="reflect"), atol=0, rtol=0)
+
+
+def test_chunked_sweep_equals_single_pass(monkeypatch):
+    import syn2real.models.matching as matching
+
+    torch.manual_seed(9)
+    cur, look = torch.rand(2, 4, 6, 10), torch.rand(2, 4, 6, 10)
+    K = g.scale_intrinsics(_K(2, 24, 40), 0.25, 0.25)
+    grid = g.project_depth_bins(g.depth_bins_sid(3.5, 80.0, 7), K, _pose(2), torch.linalg.inv(K), 6, 10)
+    whole = plane_sweep(cur, look, grid, "difference")
+    monkeypatch.setattr(matching, "MAX_SWEEP_ELEMENTS", 2 * 4 * 6 * 10 * 3)  # 3 bins per chunk
+    torch.testing.assert_close(matching.plane_sweep(cur, look, grid, "difference"), whole, atol=0, rtol=0)

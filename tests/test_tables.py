@@ -1,6 +1,7 @@
 """Tables: bold/underline on the right cells, "not run" rows, seeds mean ± std, improvements by hand."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from syn2real.report.specs import TABLES
 from syn2real.report.tables import Stat, build_table, our_block, rank_marks, relative_improvement
 from syn2real.stages import tables as tables_stage
 
-PARAMS = str(__import__("pathlib").Path(__file__).resolve().parents[1] / "params.yaml")
+PARAMS = str(Path(__file__).resolve().parents[1] / "params.yaml")
 T4 = next(s for s in TABLES if s.name == "table4")
 
 
@@ -51,7 +52,7 @@ def test_bold_best_underline_second_and_not_run(tmp_path):
 
 def test_published_block_marks_its_own_best():
     spec = T4
-    out = build_table(spec, __import__("pathlib").Path("/nonexistent"), seeds=(1,))
+    out = build_table(spec, Path("/nonexistent"), seeds=(1,))
     pub = out["md"].split("Published in the paper")[1]
     # night AbsRel: best 0.1713 (full), second 0.1743 (CR); published rows never hold "not run"
     assert "**0.1713**" in pub and "<u>0.1743</u>" in pub and "not run" not in pub.split("## Relative")[0]
@@ -75,7 +76,7 @@ def test_improvement_percentage_by_hand(tmp_path):
 
 
 def test_published_claim_matches_paper_numbers():
-    md = build_table(T4, __import__("pathlib").Path("/nonexistent"), seeds=(1,))["md"]
+    md = build_table(T4, Path("/nonexistent"), seeds=(1,))["md"]
     night = (0.1865 - 0.1713) / 0.1865
     rain = (0.1310 - 0.1266) / 0.1310
     expected = f"{100 * (night + rain) / 2:+.1f} %"
@@ -95,8 +96,8 @@ def test_seeds_mean_and_std(tmp_path):
 def test_rank_ties_share_best():
     from syn2real.report.tables import Block, Row
 
-    v = {"night": {"abs_rel": Stat(0.1)}}
-    block = Block("x", (Row("a", "1", "", v), Row("b", "1", "", v), Row("c", "1", "", {"night": {"abs_rel": Stat(0.2)}})))
+    v, worse = {"night": {"abs_rel": Stat(0.1)}}, {"night": {"abs_rel": Stat(0.2)}}
+    block = Block("x", (Row("a", "1", "", v), Row("b", "1", "", v), Row("c", "1", "", worse)))
     marks = rank_marks(block, ("night",))
     assert marks[("a", "night", "abs_rel")] == marks[("b", "night", "abs_rel")] == "best"
     assert marks[("c", "night", "abs_rel")] == "second"

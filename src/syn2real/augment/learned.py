@@ -110,12 +110,16 @@ def cycle_step(nets: Mapping[str, nn.Module], opt_g: torch.optim.Optimizer, opt_
 
 def fit_condition(day: torch.Tensor, adverse: torch.Tensor, *, epochs: int, size: int,
                   gen: torch.Generator) -> TinyGenerator:
-    """Train G: day -> adverse for `epochs` passes over the day images; returns G in eval mode."""
+    """Train G: day -> adverse; returns G in eval mode.
+
+    One epoch is one pass over the smaller domain (usually the real adverse images), which keeps the default
+    (2 epochs, 64 px crops) near a minute on two CPU cores for the embedded world.
+    """
     nets = {"G": TinyGenerator(), "F": TinyGenerator(), "D_adv": PatchDiscriminator(),
             "D_day": PatchDiscriminator()}
     opt_g = torch.optim.Adam([*nets["G"].parameters(), *nets["F"].parameters()], lr=LR, betas=BETAS)
     opt_d = torch.optim.Adam([*nets["D_adv"].parameters(), *nets["D_day"].parameters()], lr=LR, betas=BETAS)
-    steps = epochs * math.ceil(len(day) / BATCH_SIZE)
+    steps = epochs * math.ceil(min(len(day), len(adverse)) / BATCH_SIZE)
     for _ in range(steps):
         cycle_step(nets, opt_g, opt_d, random_crops(day, size, BATCH_SIZE, gen),
                    random_crops(adverse, size, BATCH_SIZE, gen))

@@ -15,7 +15,7 @@ from typing import Any, Iterable, Literal, Mapping, Protocol
 import torch
 
 from syn2real.evaluation.aggregate import MEDIAN_SUFFIX
-from syn2real.evaluation.metrics import evaluate_image, evaluate_image_weatherdepth
+from syn2real.evaluation.metrics import evaluate_batch, weatherdepth_settings
 
 Frames = Literal["single", "multi", "mono"]
 FRAMES: tuple[str, ...] = ("single", "multi", "mono")
@@ -69,18 +69,24 @@ def predict_depth(model: DepthModel, batch: Mapping[Any, Any], frames: Frames) -
     return outputs[("depth", 0)]
 
 
-def score_image(gt: torch.Tensor, pred: torch.Tensor, protocol: EvalProtocol) -> dict[str, float] | None:
-    """Raw and median-scaled metrics of one image as one flat row (None when no GT pixel is valid)."""
+def score_batch(gt: torch.Tensor, pred: torch.Tensor, protocol: EvalProtocol) -> list[dict[str, float] | None]:
+    """Raw and median-scaled metrics of each image as flat rows (None where no GT pixel is valid).
+
+    Args:
+        gt: (B, 1, Hgt, Wgt) metres, 0 = invalid. pred: (B, 1, H, W) metres.
+        protocol: md4all (raw + per-image median scaling) or weatherdepth (always median-scaled: both equal).
+    """
     if protocol.name == "weatherdepth":
-        raw = evaluate_image_weatherdepth(gt, pred)
+        scored, raw = evaluate_batch(gt, pred, **weatherdepth_settings())
         med = raw
     else:
         kw = dict(min_depth=protocol.min_depth, cap=protocol.cap, clamp_max=protocol.clamp_max)
-        raw = evaluate_image(gt, pred, median_scaling=False, **kw)
-        med = evaluate_image(gt, pred, median_scaling=True, **kw) if raw is not None else None
-    if raw is None or med is None:
-        return None
-    return {**raw, **{k + MEDIAN_SUFFIX: v for k, v in med.items()}}
+        scored, raw = evaluate_batch(gt, pred, median_scaling=False, **kw)
+        med = evaluate_batch(gt, pred, median_scaling=True, **kw)[1]
+    raw_l = {k: v.tolist() for k, v in raw.items()}
+    med_l = {k + MEDIAN_SUFFIX: v.tolist() for k, v in med.items()}
+    return [{**{k: v[i] for k, v in raw_l.items()}, **{k: v[i] for k, v in med_l.items()}} if ok else None
+            for i, ok in enumerate(scored.tolist())]
 
 
 def _autocast(device: torch.device, precision: str) -> contextlib.AbstractContextManager:
@@ -123,8 +129,8 @@ def run_evaluation(model: DepthModel, batches: Iterable[Mapping[Any, Any]], fram
             with _autocast(device, precision):
                 depth = predict_depth(model, batch, frames)
             depth = depth.float()
-            for i, (idx, cond) in enumerate(zip(batch["index"].tolist(), batch["condition"])):
-                row = score_image(batch["depth_gt"][i], depth[i], protocol)
+            scores = score_batch(batch["depth_gt"], depth, protocol)
+            for i, (idx, cond, row) in enumerate(zip(batch["index"].tolist(), batch["condition"], scores)):
                 if row is not None:
                     rows.append({"index": int(idx), "condition": str(cond), **row})
                 if int(idx) in sample_indices:

@@ -20,34 +20,56 @@ WEATHERDEPTH_MIN_DEPTH = 1e-3
 WEATHERDEPTH_MAX_DEPTH = 80.0
 
 
+def masked_depth_metrics(gt: torch.Tensor, pred: torch.Tensor, mask: torch.Tensor) -> dict[str, torch.Tensor]:
+    """The seven standard depth metrics per row over the pixels where ``mask`` holds (the one definition).
+
+    Args:
+        gt: ground-truth depth, shape (B, N), metres.
+        pred: predicted depth, shape (B, N), metres, > 0 where ``mask``.
+        mask: bool, shape (B, N); rows without a valid pixel give NaN.
+
+    Returns:
+        ``abs_rel`` = mean(|gt-pred|/gt), ``sq_rel`` = mean((gt-pred)^2/gt), ``rmse`` = sqrt(mean((gt-pred)^2)),
+        ``rmse_log`` = sqrt(mean((ln gt - ln pred)^2)), ``a1/a2/a3`` = fraction with
+        max(gt/pred, pred/gt) < 1.25, 1.25^2, 1.25^3; each of shape (B,), float64.
+    """
+    # float64 so values do not depend on the inference dtype (bf16 runs); masked-out pixels set to 1 so no
+    # division by a zero (invalid) GT can produce NaN before they are dropped.
+    gt = torch.where(mask, gt.double(), 1.0)
+    pred = torch.where(mask, pred.double(), 1.0)
+    count = mask.sum(1)
+
+    def mean(x: torch.Tensor) -> torch.Tensor:
+        return torch.where(mask, x, 0.0).sum(1) / count
+
+    thresh = torch.maximum(gt / pred, pred / gt)
+    diff = gt - pred
+    return {
+        "abs_rel": mean(diff.abs() / gt),
+        "sq_rel": mean(diff.square() / gt),
+        "rmse": mean(diff.square()).sqrt(),
+        "rmse_log": mean((gt.log() - pred.log()).square()).sqrt(),
+        "a1": mean((thresh < 1.25).double()),
+        "a2": mean((thresh < 1.25**2).double()),
+        "a3": mean((thresh < 1.25**3).double()),
+    }
+
+
 def compute_depth_metrics(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, float]:
-    """The seven standard depth metrics on matching valid pixels.
+    """The seven standard depth metrics on matching valid pixels (see :func:`masked_depth_metrics`).
 
     Args:
         gt: ground-truth depth, shape (N,), metres, all > 0.
         pred: predicted depth, shape (N,), metres, all > 0.
 
     Returns:
-        ``abs_rel`` = mean(|gt-pred|/gt), ``sq_rel`` = mean((gt-pred)^2/gt), ``rmse`` = sqrt(mean((gt-pred)^2)),
-        ``rmse_log`` = sqrt(mean((ln gt - ln pred)^2)), ``a1/a2/a3`` = fraction with
-        max(gt/pred, pred/gt) < 1.25, 1.25^2, 1.25^3. Python floats.
+        ``abs_rel, sq_rel, rmse, rmse_log, a1, a2, a3`` as Python floats.
     """
     if gt.shape != pred.shape or gt.dim() != 1 or gt.numel() == 0:
         raise ValueError(f"gt and pred must be equal, non-empty 1-D tensors; got {tuple(gt.shape)} and "
                          f"{tuple(pred.shape)}")
-    # float64 so per-image values do not depend on the inference dtype (bf16 runs).
-    gt, pred = gt.double(), pred.double()
-    thresh = torch.maximum(gt / pred, pred / gt)
-    diff = gt - pred
-    return {
-        "abs_rel": (diff.abs() / gt).mean().item(),
-        "sq_rel": (diff.square() / gt).mean().item(),
-        "rmse": diff.square().mean().sqrt().item(),
-        "rmse_log": (gt.log() - pred.log()).square().mean().sqrt().item(),
-        "a1": (thresh < 1.25).double().mean().item(),
-        "a2": (thresh < 1.25**2).double().mean().item(),
-        "a3": (thresh < 1.25**3).double().mean().item(),
-    }
+    out = masked_depth_metrics(gt[None], pred[None], torch.ones(1, gt.numel(), dtype=torch.bool))
+    return {k: v.item() for k, v in out.items()}
 
 
 def valid_mask(gt: torch.Tensor, min_depth: float, cap: float | None) -> torch.Tensor:
@@ -98,48 +120,66 @@ def upsample_to(pred_map: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     return x if four_d else x[0, 0]
 
 
+def evaluate_batch(gt_maps: torch.Tensor, pred_maps: torch.Tensor, min_depth: float, cap: float | None,
+                   clamp_max: float, median_scaling: bool, clamp_min: float | None = None,
+                   ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """Per-image metrics of a batch under the md4all protocol, without a Python loop over images.
+
+    Args:
+        gt_maps: ground truth, shape (B, 1, Hgt, Wgt), metres, 0 = invalid.
+        pred_maps: predictions, shape (B, 1, H, W), metres, any resolution (upsampled to Hgt x Wgt).
+        min_depth: valid gt > min_depth; also the lower clamp unless ``clamp_min`` is given.
+        cap: valid gt < cap (None: no cap).
+        clamp_max: predictions clamped to at most this.
+        median_scaling: per image, scale by median(gt)/median(pred) on valid pixels before clamping (the
+            lower of the two middle values for an even count, as ``torch.median``).
+        clamp_min: lower clamp of the predictions (defaults to ``min_depth``).
+
+    Returns:
+        (scored (B,) bool: the image has a valid pixel, metrics {name: (B,) float64}; NaN where not scored).
+    """
+    b = gt_maps.shape[0]
+    gt = gt_maps.reshape(b, -1).double()
+    pred = upsample_to(pred_maps.reshape(b, 1, *pred_maps.shape[-2:]), tuple(gt_maps.shape[-2:])).reshape(b, -1)
+    mask = valid_mask(gt, min_depth, cap)
+    if median_scaling:
+        nan = torch.tensor(float("nan"), dtype=gt.dtype, device=gt.device)
+        ratio = (torch.where(mask, gt, nan).nanmedian(1).values / torch.where(mask, pred, nan).nanmedian(1).values)
+        pred = pred * ratio[:, None]
+    pred = pred.clamp(min_depth if clamp_min is None else clamp_min, clamp_max)
+    return mask.any(1), masked_depth_metrics(gt, pred, mask)
+
+
 def evaluate_image(gt_map: torch.Tensor, pred_map: torch.Tensor, min_depth: float, cap: float | None,
                    clamp_max: float, median_scaling: bool, clamp_min: float | None = None,
                    ) -> dict[str, float] | None:
-    """Metrics of one image under the md4all protocol.
+    """Metrics of one image under the md4all protocol (:func:`evaluate_batch` with B = 1).
 
     Args:
         gt_map: ground truth, shape (Hgt, Wgt) or (1, Hgt, Wgt), metres, 0 = invalid.
         pred_map: prediction, shape (H, W) or (1, H, W), metres, any resolution.
-        min_depth: valid gt > min_depth; also the lower clamp unless ``clamp_min`` is given.
-        cap: valid gt < cap (None: no cap).
-        clamp_max: predictions clamped to at most this.
-        median_scaling: scale by median(gt)/median(pred) on valid pixels before clamping.
-        clamp_min: lower clamp of the predictions (defaults to ``min_depth``).
+        min_depth, cap, clamp_max, median_scaling, clamp_min: as :func:`evaluate_batch`.
 
     Returns:
         the metric dict of :func:`compute_depth_metrics`, or None when the image has no valid pixel
         (such an image is skipped and not counted, as in md4all).
     """
-    gt = gt_map.reshape(gt_map.shape[-2:])
-    pred = upsample_to(pred_map.reshape(pred_map.shape[-2:]), tuple(gt.shape))
-    mask = valid_mask(gt, min_depth, cap)
-    if not bool(mask.any()):
-        return None
-    gt_v, pred_v = gt[mask].double(), pred[mask].double()
-    if median_scaling:
-        pred_v = median_scale(pred_v, gt_v)
-    low = min_depth if clamp_min is None else clamp_min
-    return compute_depth_metrics(gt_v, pred_v.clamp(low, clamp_max))
+    scored, metrics = evaluate_batch(gt_map.reshape(1, 1, *gt_map.shape[-2:]),
+                                     pred_map.reshape(1, 1, *pred_map.shape[-2:]), min_depth, cap, clamp_max,
+                                     median_scaling, clamp_min)
+    return {k: v.item() for k, v in metrics.items()} if bool(scored[0]) else None
 
 
-def evaluate_image_weatherdepth(gt_map: torch.Tensor, pred_map: torch.Tensor) -> dict[str, float] | None:
-    """Metrics of one image under WeatherDepth's DrivingStereo protocol.
+def weatherdepth_settings() -> dict:
+    """Keyword arguments of :func:`evaluate_batch` for WeatherDepth's DrivingStereo protocol.
 
     Valid pixels are gt > 0 (no cap), the prediction is always median-scaled per image and clamped to
     [1e-3, 80] (``WD: Evaluate.py`` with ``--eval_mono``).
-
-    Args:
-        gt_map: ground truth, shape (Hgt, Wgt) or (1, Hgt, Wgt), metres, 0 = invalid.
-        pred_map: prediction, shape (H, W) or (1, H, W), metres.
-
-    Returns:
-        metric dict, or None when no pixel is valid.
     """
-    return evaluate_image(gt_map, pred_map, min_depth=0.0, cap=None, clamp_max=WEATHERDEPTH_MAX_DEPTH,
-                          median_scaling=True, clamp_min=WEATHERDEPTH_MIN_DEPTH)
+    return dict(min_depth=0.0, cap=None, clamp_max=WEATHERDEPTH_MAX_DEPTH, median_scaling=True,
+                clamp_min=WEATHERDEPTH_MIN_DEPTH)
+
+
+def evaluate_image_weatherdepth(gt_map: torch.Tensor, pred_map: torch.Tensor) -> dict[str, float] | None:
+    """Metrics of one image under WeatherDepth's DrivingStereo protocol (see :func:`weatherdepth_settings`)."""
+    return evaluate_image(gt_map, pred_map, **weatherdepth_settings())

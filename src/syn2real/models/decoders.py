@@ -13,15 +13,21 @@ from torch import Tensor
 NUM_CH_DEC = (16, 32, 64, 128, 256)
 
 
+def reflect_pad1(x: Tensor) -> Tensor:
+    """``F.pad(x, (1, 1, 1, 1), mode="reflect")`` by concatenation: 2.5x faster for bf16 channels-last on CPU."""
+    x = torch.cat([x[..., 1:2, :], x, x[..., -2:-1, :]], -2)
+    return torch.cat([x[..., 1:2], x, x[..., -2:-1]], -1)
+
+
 class Conv3x3(nn.Module):
     """Reflection-padded 3x3 convolution (monodepth2 ``Conv3x3``; parameters under ``conv``)."""
 
     def __init__(self, in_channels: int, out_channels: int):
         super().__init__()
-        self.conv = nn.Conv2d(in_channels, out_channels, 3, padding=1, padding_mode="reflect")
+        self.conv = nn.Conv2d(in_channels, out_channels, 3)
 
     def forward(self, x: Tensor) -> Tensor:
-        return self.conv(x)
+        return self.conv(reflect_pad1(x))
 
 
 class ConvBlock(nn.Module):

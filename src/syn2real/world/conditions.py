@@ -43,8 +43,8 @@ class Physics:
 
 
 PHYSICS = {
-    "day": Physics(1.6, (0.30, 0.36, 0.46), 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, False),
-    "night": Physics(0.0, (0.004, 0.005, 0.008), 2.2, 6.0, 1.0, 1.0, 160.0, 0.0, False),
+    "day": Physics(1.25, (0.30, 0.36, 0.46), 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, False),
+    "night": Physics(0.0, (0.002, 0.0025, 0.004), 1.0, 6.0, 1.0, 1.0, 110.0, 0.0, False),
     "rain": Physics(0.0, (0.36, 0.38, 0.41), 1.15, 1.6, 0.0, 0.5, 0.0, 0.12, True),
     "fog": Physics(0.0, (0.50, 0.51, 0.53), 1.0, 1.3, 0.0, 0.5, 0.0, 1.0, False),
 }
@@ -79,7 +79,7 @@ def sky_radiance(d: np.ndarray, cond: str, light: Light, noise: NoiseBank) -> np
 
 
 def lamp_irradiance(P: np.ndarray, n: np.ndarray, lamps: np.ndarray, color: np.ndarray,
-                    intensity: float = 22.0, reach: float = 35.0) -> np.ndarray:
+                    intensity: float, reach: float = 40.0) -> np.ndarray:
     """(N, 3) irradiance from downward-facing street lamps (K, 3) with inverse-square fall-off.
 
     Each lamp lights the points within `reach` metres along the street (found by sorting on z); beyond that
@@ -166,7 +166,7 @@ def lens_droplets(rad: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     out = rad.copy()
     yy, xx = np.mgrid[0:H, 0:W]
     for _ in range(rng.integers(3, 9)):
-        cx, cy, r = rng.uniform(0, W), rng.uniform(0, H), rng.uniform(0.03, 0.09) * H + 2
+        cx, cy, r = rng.uniform(0, W), rng.uniform(0, H), rng.uniform(0.02, 0.07) * H + 1.5
         d2 = ((xx - cx) ** 2 + (yy - cy) ** 2) / r**2
         inside = d2 < 1
         if not inside.any():
@@ -174,14 +174,15 @@ def lens_droplets(rad: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         sx = np.clip((2 * cx - xx[inside]).astype(int), 0, W - 1)
         sy = np.clip((2 * cy - yy[inside]).astype(int), 0, H - 1)
         edge = (d2[inside] ** 4)[:, None]
-        out[inside] = blurred[sy, sx] * (1 - 0.5 * edge) + 0.1 * edge * blurred[yy[inside], xx[inside]]
+        drop = blurred[sy, sx] * (1 - 0.5 * edge) + 0.1 * edge * blurred[yy[inside], xx[inside]]
+        out[inside] = 0.65 * drop + 0.35 * rad[inside]
     return out
 
 
 def sensor(rad: np.ndarray, phys: Physics, light: Light, rng: np.random.Generator) -> np.ndarray:
     """Exposure, shot + read noise scaled by the gain, a soft highlight shoulder and sRGB encoding -> uint8."""
     y = rad * phys.exposure * light.exposure_jitter
-    std = np.sqrt(0.0006 * phys.gain * np.maximum(y, 0) + (0.0025 * phys.gain) ** 2)
+    std = np.sqrt(0.0005 * phys.gain * np.maximum(y, 0) + (0.0008 * phys.gain) ** 2)
     y = y + std * rng.standard_normal(y.shape)
     y = np.maximum(y, 0)
     y = y * (1 + y / 9.0) / (1 + y)  # Reinhard with white point 3

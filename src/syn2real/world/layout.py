@@ -251,11 +251,12 @@ def _vehicles(style: Style, rng: np.random.Generator, ego_x: float, zmax: float)
     n = len(rows)
     x, z, v, facing, moving = (np.array(c, float) for c in zip(*rows)) if n else [np.zeros(0)] * 5
     kind = rng.random(n)
-    big = kind > (0.88 if style.lanes > 1 else 0.95)
+    big = kind > (0.94 if style.lanes > 1 else 0.97)
     size = np.stack([np.where(big, 2.5, rng.uniform(1.75, 1.95, n)), np.where(big, rng.uniform(2.8, 3.3, n),
                      rng.uniform(1.4, 1.65, n)), np.where(big, rng.uniform(8, 12, n), rng.uniform(4.0, 4.9, n))], 1)
     color = CAR_COLORS[rng.integers(len(CAR_COLORS), size=n)] * rng.uniform(0.85, 1.1, (n, 1))
-    color[big] = np.array([0.7, 0.68, 0.62]) * rng.uniform(0.8, 1.1, (int(big.sum()), 1))
+    bus = np.array([(0.62, 0.6, 0.55), (0.45, 0.08, 0.05), (0.08, 0.2, 0.45), (0.6, 0.45, 0.08)])
+    color[big] = bus[rng.integers(len(bus), size=int(big.sum()))] * rng.uniform(0.8, 1.1, (int(big.sum()), 1))
     follow = np.where(np.isnan(v), z, np.nan)
     return Vehicles(x, np.where(np.isnan(v), 0.0, z), np.nan_to_num(v), size, color, facing,
                     moving.astype(bool), follow)

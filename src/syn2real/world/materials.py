@@ -118,7 +118,7 @@ def shade_facade(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     s.spec[i] = 0.3 * win
     lit = (cell > 1 - ctx.lit_share) * win
     warm = f32([1.0, 0.72, 0.42])[None] * (0.4 + 0.8 * hash01(col, row, seed + 1))[:, None]
-    s.emission[i] = warm * lit[:, None] * 0.7
+    s.emission[i] = warm * lit[:, None] * 0.3
     s.kind[i] = 1
 
 
@@ -178,7 +178,7 @@ def shade_car(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     glow = np.where(front[:, None], f32([45.0, 43.0, 38.0]), f32([9.0, 0.5, 0.3]))
     s.emission[i] = glow * (lamp * lights_on)[:, None] + (band * big)[:, None] * f32([0.5, 0.45, 0.35])
     s.kind[i] = 2
-    s.spec[i] = 0.12 + 0.3 * band
+    s.spec[i] = 0.12 + 0.08 * band
 
 
 def shade_cabin(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:

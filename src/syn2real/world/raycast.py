@@ -57,7 +57,7 @@ def screen_boxes(cam: Camera, lo: np.ndarray, hi: np.ndarray, far: float) -> np.
     v1 = np.where(ok, v, -big).max(1)
     rect = np.stack([np.floor(u0), np.ceil(u1), np.floor(v0), np.ceil(v1)], 1)
     rect = np.clip(rect, 0, [cam.width, cam.width, cam.height, cam.height]).astype(np.int64)
-    nearest = np.where(Xc[..., 2] >= NEAR, Xc[..., 2], np.inf).min(1)
+    nearest = np.where(ok, pts[..., 2], np.inf).min(1)
     dead = ~ok.any(1) | (nearest > far) | (Xc[..., 2].max(1) < NEAR)
     rect[dead] = 0
     return rect

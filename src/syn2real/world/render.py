@@ -52,8 +52,12 @@ def _surface(cam: Camera, hits: Hits, prims: L.Prims, fi: FrameInput) -> tuple[S
     grazing = np.abs((n * dn).sum(1))
     fp = t * np.linalg.norm(d, axis=1) / cam.K[0, 0]
     N = len(idx)
-    s = Surface(P, n, fp, grazing, pid, np.zeros((N, 3), np.float32), np.zeros((N, 3), np.float32), np.zeros(N, np.int8),
-                np.zeros(N, np.float32))
+    z3 = np.zeros((N, 3), np.float32)
+    s = Surface(P, n, fp, grazing, pid, z3, z3.copy(), np.zeros(N, np.int8), np.zeros(N, np.float32))
+    if len(prims.kind) == 0:  # an empty street: keep gathers valid with one inert primitive
+        pl = L.PrimList()
+        pl.box((0, 0, 0), (0, 0, 0), L.METAL, (0, 0, 0))
+        prims = pl.freeze()
     mat = np.where(pid == GROUND_ID, L.GROUND, prims.mat[np.maximum(pid, 0)])
     shade_surface(s, mat, prims, fi.materials)
     return s, mat
@@ -86,7 +90,8 @@ def _irradiance(cam: Camera, s: Surface, mat: np.ndarray, prims: L.Prims, cond: 
         E = E + (phys.sun * cos * vis)[:, None] * f32([1.0, 0.96, 0.88])
     if phys.city_lights > 0:
         near = np.linalg.norm(fi.scene.lamps - cam.o, axis=1) < 110
-        E = E + phys.city_lights * lamp_irradiance(s.P, s.n, fi.scene.lamps[near], fi.scene.lamp_color)
+        lumens = 12.0 * (fi.scene.style.lamp_height / 7.0) ** 2  # taller poles carry stronger lamps
+        E = E + phys.city_lights * lamp_irradiance(s.P, s.n, fi.scene.lamps[near], fi.scene.lamp_color, lumens)
     if phys.headlights > 0:
         E = E + headlight_irradiance(s.P, s.n, cam.R, cam.o, phys.headlights)
     return E
