@@ -205,9 +205,10 @@ stages:
             cache: false
       outs:
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.tsv
+        - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.samples.npz
 
   tables:
-    cmd: syn2real tables --metrics reports/metrics --out reports/tables
+    cmd: syn2real tables --metrics reports/metrics --out reports/tables --figures reports/figures
     deps:
       - reports/metrics
       - src/syn2real/report
@@ -217,3 +218,4 @@ stages:
       - dag
     outs:
       - reports/tables
+      - reports/figures/qualitative.png

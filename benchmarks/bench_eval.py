@@ -1,6 +1,7 @@
 """Evaluation throughput: frames/s of batched inference + metrics at the network size (default 64x192).
 
     OMP_NUM_THREADS=2 python benchmarks/bench_eval.py [--height 64 --width 192 --batch 16 --repeats 5]
+        [--frames single multi mono] [--precisions fp32 bf16] [--channels-last 0 1]
 
 Times `run_evaluation` (networks under inference_mode + per-image metrics at a 128x384 GT, upsampled
 bilinearly) on in-memory batches, so the number excludes PNG decoding; fp32 and bf16 autocast, with and
@@ -12,6 +13,7 @@ Writes reports/benchmarks/eval.tsv.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -41,6 +43,9 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--batches", type=int, default=2, help="batches per timed run")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--frames", nargs="+", default=["single", "multi", "mono"])
+    ap.add_argument("--precisions", nargs="+", default=["fp32", "bf16"])
+    ap.add_argument("--channels-last", nargs="+", type=int, default=[0, 1], help="1 = NHWC, 0 = NCHW")
     args = ap.parse_args()
     params = load_params(REPO / "params.yaml")
     torch.manual_seed(0)
@@ -49,19 +54,20 @@ def main() -> None:
     protocol = EvalProtocol("md4all", 0.1, 80.0, 80.0)
     n_frames = args.batch * args.batches
     rows = []
-    for channels_last in (False, True):
+    for channels_last in map(bool, args.channels_last):
         model = model.to(memory_format=torch.channels_last if channels_last else torch.contiguous_format)
-        for precision in ("fp32", "bf16"):
-            for frames in ("single", "multi", "mono"):
+        for precision in args.precisions:
+            for frames in args.frames:
                 med, times = median_time(lambda: run_evaluation(model, batches, frames, protocol,
                                                                 precision=precision), repeats=args.repeats)
                 fps = n_frames / med
-                rows.append([frames, precision, channels_last, args.height, args.width, args.batch, med / n_frames
-                             * 1000, fps, min(times) and n_frames / min(times), torch.get_num_threads()])
+                rows.append([frames, precision, channels_last, args.height, args.width, args.batch,
+                             med / n_frames * 1000, fps, n_frames / min(times), torch.get_num_threads(),
+                             os.getloadavg()[0]])
                 print(f"{frames:6s} {precision} channels_last={channels_last}: {fps:6.1f} frames/s "
                       f"(median of {args.repeats}, best {n_frames / min(times):.1f})")
     write_tsv("eval", ["frames", "precision", "channels_last", "height", "width", "batch", "ms_per_frame",
-                       "frames_per_s_median", "frames_per_s_best", "threads"], rows)
+                       "frames_per_s_median", "frames_per_s_best", "threads", "load_avg_1min"], rows)
 
 
 if __name__ == "__main__":

@@ -74,15 +74,24 @@ def test_run_evaluation_raw_vs_median_and_skips_images_without_gt():
     assert samples[0]["image"].shape == (8, 24, 3) and samples[0]["gt"].shape == (16, 48)
 
 
-def test_bf16_autocast_agrees_with_fp32_on_a_real_network():
+@pytest.fixture(scope="module")
+def saved_model(tmp_path_factory):
+    """A random-weight model at 64 x 96 and its Manydepth weights folder (built once: it is the slow part)."""
     from syn2real.config import load_params
-    from syn2real.models.network import build_model
+    from syn2real.models import build_model, save_weights_folder
 
     torch.manual_seed(0)
-    model = build_model(load_params(PARAMS)["model"], 64, 96, with_mono=True).eval()
-    batch = _batch(n=2)
-    batch.update({("color", 0, 0): torch.rand(2, 3, 64, 96), ("color", -1, 0): torch.rand(2, 3, 64, 96)})
-    K = torch.tensor([[60.0, 0, 47.5, 0], [0, 60.0, 31.5, 0], [0, 0, 1, 0], [0, 0, 0, 1]]).repeat(2, 1, 1)
+    model = build_model(load_params(PARAMS)["model"], 64, 96, with_mono=False).eval()
+    folder = tmp_path_factory.mktemp("weights") / "day"
+    save_weights_folder(model, folder, 64, 96)
+    return model, folder
+
+
+def test_bf16_autocast_agrees_with_fp32_on_a_real_network(saved_model):
+    model = saved_model[0]
+    batch = _batch(n=1)
+    batch.update({("color", 0, 0): torch.rand(1, 3, 64, 96), ("color", -1, 0): torch.rand(1, 3, 64, 96)})
+    K = torch.tensor([[60.0, 0, 47.5, 0], [0, 60.0, 31.5, 0], [0, 0, 1, 0], [0, 0, 0, 1]]).repeat(1, 1, 1)
     batch[("K", 0)], batch[("inv_K", 0)] = K, torch.linalg.inv(K)
     r32, _ = run_evaluation(model, [batch], "multi", MD4ALL, precision="fp32")
     r16, _ = run_evaluation(model, [batch], "multi", MD4ALL, precision="bf16")
@@ -141,16 +150,14 @@ def test_stage_errors(tmp_path, fake_index, monkeypatch):
     assert not (tmp_path / "x.json").exists()
 
 
-def test_stage_on_a_real_weights_folder_and_a_broken_one(tmp_path, fake_index):
-    from syn2real.config import load_params
-    from syn2real.models import build_model, save_weights_folder
+def test_stage_on_a_real_weights_folder_and_a_broken_one(tmp_path, fake_index, saved_model):
+    import shutil
 
     index, samples = fake_index
-    torch.manual_seed(0)
     folder = tmp_path / "w"
-    save_weights_folder(build_model(load_params(PARAMS)["model"], 64, 96, with_mono=True), folder, 64, 96)
+    shutil.copytree(saved_model[1], folder)
     out = tmp_path / "m.json"
-    argv = ["--test", "nuscenes", "--split", "val", "--weights", str(folder), "--frames", "mono", "--out",
+    argv = ["--test", "nuscenes", "--split", "val", "--weights", str(folder), "--frames", "single", "--out",
             str(out), "--index", str(index), "--params", PARAMS]
     assert evaluate_stage.main(argv) == 0
     with np.load(out.with_suffix(".samples.npz")) as npz:

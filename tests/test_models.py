@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import shutil
 from pathlib import Path
 
 import pytest
@@ -246,13 +247,28 @@ def test_state_dicts_match_manydepth_key_listing():
         assert got == expected, f"{name}: differs in {sorted(set(got) ^ set(expected))[:5]}"
 
 
-def test_save_writes_exact_state_and_round_trips(model, tmp_path):
-    save_weights_folder(model, tmp_path / "w", H, W)
-    enc = torch.load(tmp_path / "w" / "encoder.pth", weights_only=True)
+@pytest.fixture(scope="module")
+def saved(model, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("weights") / "w"
+    save_weights_folder(model, folder, H, W)
+    return folder
+
+
+def _copy(folder: Path, dest: Path, skip: tuple[str, ...] = ()) -> Path:
+    dest.mkdir()
+    for f in folder.iterdir():
+        if f.name not in skip:
+            shutil.copy(f, dest / f.name)
+    return dest
+
+
+def test_save_writes_exact_state_and_round_trips(model, saved):
+    enc = torch.load(saved / "encoder.pth", weights_only=True)
     assert (enc["height"], enc["width"], enc["min_depth_bin"], enc["max_depth_bin"]) == (H, W, 3.5, 80.0)
     assert _state_signature(enc) == _state_signature(model.encoder.state_dict())
-    assert not list((tmp_path / "w").glob(".tmp*"))
-    loaded = load_weights_folder(tmp_path / "w").eval()
+    assert sorted(f.name for f in saved.iterdir()) == ["depth.pth", "encoder.pth", "model.json", "mono_depth.pth",
+                                                       "mono_encoder.pth", "pose.pth", "pose_encoder.pth"]
+    loaded = load_weights_folder(saved).eval()
     img, look, K, T = torch.rand(2, 3, H, W), torch.rand(2, 3, H, W), _K(2), _pose(2)
     with torch.no_grad():
         a = model.forward_multi(img, look, T, K, torch.linalg.inv(K), need_hl=True)
@@ -265,35 +281,37 @@ def test_save_writes_exact_state_and_round_trips(model, tmp_path):
     torch.testing.assert_close(ma[("disp", 0)], mb[("disp", 0)], atol=0, rtol=0)
 
 
-def test_load_infers_architecture_and_tolerates_extras(tmp_path):
-    m = build_model(_params(num_depth_bins=6, cost_volume_mode="difference"), 32, 64, with_mono=False)
-    save_weights_folder(m, tmp_path, 32, 64)
-    (tmp_path / "model.json").unlink()  # a foreign (plain Manydepth) folder
-    enc = torch.load(tmp_path / "encoder.pth", weights_only=True)
-    enc["backprojector_high_level.ones"] = torch.ones(64, 1, 40 * 72)  # the authors' extra buffer group
-    torch.save(enc, tmp_path / "encoder.pth")
+def test_load_infers_architecture_and_tolerates_extras(saved, tmp_path):
+    # a foreign (plain Manydepth / authors') folder: no model.json, no mono files, an extra buffer group
+    folder = _copy(saved, tmp_path / "foreign", skip=("model.json", "mono_encoder.pth", "mono_depth.pth"))
+    enc = torch.load(folder / "encoder.pth", weights_only=True)
+    enc["backprojector_high_level.ones"] = torch.ones(64, 1, 40 * 72)
+    torch.save(enc, folder / "encoder.pth")
     with pytest.raises(UserError, match="model.json"):
-        load_weights_folder(tmp_path)
-    loaded = load_weights_folder(tmp_path, _params(num_depth_bins=32, min_depth_bin=0.5))
+        load_weights_folder(folder)
+    p = _params(num_depth_bins=32, min_depth_bin=0.5, cost_volume_mode="difference")
+    loaded = load_weights_folder(folder, p)
     assert loaded.mono_encoder is None
-    assert (loaded.height, loaded.width, loaded.params.num_depth_bins) == (32, 64, 6)
-    assert loaded.params.min_depth_bin == 3.5 and loaded.params.cost_volume_mode == "dot"  # files > params
+    assert (loaded.height, loaded.width, loaded.params.num_depth_bins) == (H, W, 8)  # from the files
+    assert loaded.params.min_depth_bin == 3.5 and loaded.params.cost_volume_mode == "difference"
     with pytest.raises(UserError, match="mono"):
-        loaded.forward_mono(torch.rand(1, 3, 32, 64))
+        loaded.forward_mono(torch.rand(1, 3, H, W))
 
 
-def test_wrong_shaped_key_is_named(tmp_path):
-    m = build_model(_params(), 32, 64, with_mono=False)
-    save_weights_folder(m, tmp_path, 32, 64)
-    state = torch.load(tmp_path / "depth.pth", weights_only=True)
+def test_wrong_shaped_key_is_named(saved, tmp_path):
+    folder = _copy(saved, tmp_path / "bad")
+    state = torch.load(folder / "depth.pth", weights_only=True)
     state["decoder.10.conv.weight"] = torch.zeros(1, 8, 3, 3)
     del state["decoder.11.conv.bias"]
-    torch.save(state, tmp_path / "depth.pth")
+    torch.save(state, folder / "depth.pth")
     with pytest.raises(UserError) as err:
-        load_weights_folder(tmp_path)
+        load_weights_folder(folder)
     msg = str(err.value)
     assert "decoder.10.conv.weight" in msg and "(1, 8, 3, 3)" in msg and "depth.pth" in msg
     assert "missing: decoder.11.conv.bias" in msg
+    (folder / "mono_depth.pth").unlink()
+    with pytest.raises(UserError, match="only one of"):
+        load_weights_folder(folder)
 
 
 def test_missing_folder_and_files(tmp_path):
@@ -309,6 +327,8 @@ def test_missing_folder_and_files(tmp_path):
 def test_build_model_rejects_bad_size():
     with pytest.raises(UserError, match="multiple of 32"):
         build_model(_params(), 60, 96, with_mono=False)
+    with pytest.raises(UserError, match="at least 64"):
+        build_model(_params(), 32, 96, with_mono=False)
     with pytest.raises(UserError, match="min_depth_bin"):
         build_model(dataclasses.replace(_params(), min_depth_bin=90.0), 64, 96, with_mono=False)
 

@@ -29,8 +29,19 @@ def _image(path, h=50, w=120, seed=0):
     return path
 
 
+@pytest.fixture(scope="module")
+def loaded(weights):
+    from syn2real.models import load_weights_folder
+
+    return load_weights_folder(weights).eval()
+
+
 @pytest.mark.parametrize("mode", ["single", "multi", "mono"])
-def test_predict_writes_png_and_npy_at_input_size(tmp_path, weights, mode):
+def test_predict_writes_png_and_npy_at_input_size(tmp_path, weights, loaded, mode, monkeypatch):
+    from syn2real.evaluation import loading
+
+    if mode != "single":  # one mode goes through the real folder loading; the others reuse the loaded model
+        monkeypatch.setattr(loading, "load_model", lambda *a, **k: loaded)
     image = _image(tmp_path / "a.png")
     argv = ["--weights", str(weights), "--image", str(image), "--out-dir", str(tmp_path / "o"), "--params", PARAMS]
     argv += ["--prev", str(_image(tmp_path / "b.png", seed=1))] if mode == "multi" else []
@@ -42,10 +53,8 @@ def test_predict_writes_png_and_npy_at_input_size(tmp_path, weights, mode):
     assert np.all(depth >= 0.1 - 1e-4) and np.all(depth <= 80 + 1e-3)  # the model's disp_to_depth range
 
 
-def test_predict_matches_the_model_directly(tmp_path, weights):
-    from syn2real.models import load_weights_folder
-
-    model = load_weights_folder(weights).eval()
+def test_predict_matches_the_model_directly(loaded):
+    model = loaded
     img = np.random.default_rng(3).integers(0, 255, (64, 96, 3), dtype=np.uint8)
     depth = predict.predict_file(model, img, None, (64, 96), 70.0)
     x = torch.from_numpy(img).permute(2, 0, 1).float().div(255)[None]

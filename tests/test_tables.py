@@ -118,3 +118,13 @@ def test_stage_writes_all_tables_and_figure(tmp_path):
     assert names == sorted(f"table{t}.{e}" for t in ("1", "2", "3", "4", "S1") for e in ("md", "tex", "csv"))
     assert (tmp_path / "fig" / "qualitative.png").stat().st_size > 1000
     assert "not run" in (tmp_path / "tables" / "table2.md").read_text()
+
+
+def test_colorize_depth_near_is_bright_and_invalid_black():
+    from syn2real.report.figures import colorize_depth, dilate_sparse
+
+    rgb = colorize_depth(np.array([[0.0, 2.0, 40.0]]), vmax=0.5)
+    assert rgb[0, 0].tolist() == [0, 0, 0] and rgb[0, 1].sum() > rgb[0, 2].sum()
+    sparse = np.zeros((3, 3))
+    sparse[1, 1] = 5.0
+    assert (dilate_sparse(sparse) == 5.0).all()

@@ -5,7 +5,7 @@ EVALS = RUNS["evals"]
 
 def eval_outputs(ev):
     stem = f"reports/metrics/{ev['test']}/{ev['models']}-{ev['run']}-{ev['frames']}"
-    return [stem + ".json", stem + ".tsv"]
+    return [stem + ".json", stem + ".tsv", stem + ".samples.npz"]
 
 
 rule evaluate:
@@ -18,6 +18,7 @@ rule evaluate:
     output:
         metrics="reports/metrics/{test}/{models}-{run}-{frames}.json",
         per_image="reports/metrics/{test}/{models}-{run}-{frames}.tsv",
+        samples="reports/metrics/{test}/{models}-{run}-{frames}.samples.npz",
     params:
         tracked=tracked("evaluate"),
         split=lambda wc: EVALS[f"{wc.test}-{wc.models}-{wc.run}-{wc.frames}"]["split"],
@@ -39,9 +40,10 @@ rule tables:
         code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
     output:
         tables=directory("reports/tables"),
+        figure="reports/figures/qualitative.png",
     params:
         tracked=tracked("tables"),
     log:
         "logs/tables.log",
     shell:
-        "syn2real tables --metrics reports/metrics --out {output.tables} 2>&1 | tee {log}"
+        "syn2real tables --metrics reports/metrics --out {output.tables} --figures reports/figures 2>&1 | tee {log}"

@@ -108,14 +108,15 @@ class Syn2RealModel(nn.Module):
 
 
 def build_model(p: ModelParams, height: int, width: int, *, with_mono: bool) -> Syn2RealModel:
-    """Build the network set for inputs of `height` x `width` (both multiples of 32).
+    """Build the network set for inputs of `height` x `width` (multiples of 32, at least 64).
 
     Raises:
         UserError: a size that is not a multiple of 32, or an empty depth-bin range.
     """
-    if height % 32 or width % 32 or height <= 0 or width <= 0:
-        raise UserError(f"network input {height}x{width} must be a positive multiple of 32 in both sides "
-                        f"(ResNet downsamples 5 times); fix data.height / data.width.")
+    if height % 32 or width % 32 or height < 64 or width < 64:
+        raise UserError(f"network input {height}x{width} must be a multiple of 32 and at least 64 in both sides "
+                        f"(ResNet downsamples 5 times and the decoder reflect-pads the 1/32 map); fix data.height / "
+                        f"data.width.")
     if not p.min_depth_bin < p.max_depth_bin or not p.min_depth < p.max_depth:
         raise UserError(f"model.min_depth_bin ({p.min_depth_bin}) must be < model.max_depth_bin "
                         f"({p.max_depth_bin}) and model.min_depth ({p.min_depth}) < model.max_depth "

@@ -84,13 +84,15 @@ def qualitative_figure(sample_files: Sequence[Path], titles: Sequence[str], out:
     fig, axes = plt.subplots(len(picks), len(cols), figsize=(2.6 * len(cols), 1.1 * len(picks) + 0.4),
                              squeeze=False)
     for r, pos in enumerate(picks):
-        index = runs[0]["index"][pos]
-        panels = [runs[0]["image"][pos], colorize_depth(dilate_sparse(runs[0]["gt"][pos]))]
+        index, gt = runs[0]["index"][pos], runs[0]["gt"][pos]
+        # one colour scale per row, from the GT, so a prediction that is too near or too far looks it
+        vmax = float(np.percentile(1.0 / gt[gt > 0], 95)) if (gt > 0).any() else None
+        panels = [runs[0]["image"][pos], colorize_depth(dilate_sparse(gt), vmax)]
         for run, path in zip(runs, sample_files):
             hit = np.flatnonzero(run["index"] == index)
             if not len(hit):
                 raise DataError(f"'{path}' lacks sample index {index}; rerun its evaluate stage.")
-            panels.append(colorize_depth(run["pred"][hit[0]]))
+            panels.append(colorize_depth(run["pred"][hit[0]], vmax))
         for c, panel in enumerate(panels):
             axes[r, c].imshow(panel)
             axes[r, c].set_xticks([]), axes[r, c].set_yticks([])

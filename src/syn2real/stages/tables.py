@@ -11,7 +11,8 @@ import argparse
 from pathlib import Path
 
 from syn2real.config import load_params
-from syn2real.io import write_text
+from syn2real.io import atomic_path
+from syn2real.errors import DataError
 from syn2real.report.figures import FIGURE_RUNS, qualitative_figure
 from syn2real.report.specs import TABLES
 from syn2real.report.tables import build_table
@@ -29,14 +30,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def write_tables(metrics_dir: Path, out_dir: Path, seeds: tuple[int, ...]) -> list[Path]:
-    """Every table as .md, .tex and .csv; returns the paths written."""
-    written = []
-    for spec in TABLES:
-        for ext, text in build_table(spec, metrics_dir, seeds).items():
-            path = out_dir / f"{spec.name}.{ext}"
-            write_text(path, text)
-            written.append(path)
-    return written
+    """Every table as .md, .tex and .csv, as one atomic folder (it replaces `out_dir`); returns the paths."""
+    names = []
+    with atomic_path(out_dir, directory=True) as tmp:
+        for spec in TABLES:
+            for ext, text in build_table(spec, metrics_dir, seeds).items():
+                (tmp / f"{spec.name}.{ext}").write_text(text)
+                names.append(f"{spec.name}.{ext}")
+    return [out_dir / name for name in names]
 
 
 def figure_inputs(metrics_dir: Path, test: str, frames: str, seeds: tuple[int, ...]) -> list[Path]:
@@ -53,7 +54,13 @@ def main(argv: list[str]) -> int:
         print(f"wrote {path}")
     if args.figures:
         out = Path(args.figures) / "qualitative.png"
-        qualitative_figure(figure_inputs(metrics_dir, args.figure_test, args.figure_frames, seeds),
-                           [title for title, _ in FIGURE_RUNS], out)
+        files = figure_inputs(metrics_dir, args.figure_test, args.figure_frames, seeds)
+        present = [(f, title) for f, (title, _) in zip(files, FIGURE_RUNS) if f.is_file()]
+        for f in sorted(set(files) - {f for f, _ in present}):
+            print(f"qualitative figure: {f} not run (not in dag.evals); column left out")
+        if not present:
+            raise DataError(f"no samples for the qualitative figure: none of {[str(f) for f in files]} exists; "
+                            f"add the nuscenes multi-frame evaluations of day / sa-ld / ra-full to dag.evals.")
+        qualitative_figure([f for f, _ in present], [t for _, t in present], out)
         print(f"wrote {out}")
     return 0
