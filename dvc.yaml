@@ -63,7 +63,9 @@ stages:
   train_day:
     foreach: ${dag.train_datasets}
     do:
-      cmd: syn2real train_day --dataset ${item} --index data/index/${item} --out models/${item}/day
+      cmd: >-
+        syn2real train_day --dataset ${item} --index data/index/${item} --out models/${item}/day
+        --plots reports/plots/${item}/day.tsv
       deps:
         - data/raw/${item}
         - data/index/${item}
@@ -91,6 +93,7 @@ stages:
       cmd: >-
         syn2real train_sa --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
         --paired data/paired/${item.dataset} --day models/${item.dataset}/day --out models/${item.dataset}/${item.variant}
+        --plots reports/plots/${item.dataset}/${item.variant}.tsv
       deps:
         - data/raw/${item.dataset}
         - data/index/${item.dataset}
@@ -109,6 +112,8 @@ stages:
         - train_sa.epochs
         - train_sa.mix
         - train_sa.cv_edge_mask
+        - train_sa.static_camera_p
+        - train_sa.zero_pose_p
         - train_sa.variants.${item.variant}
       outs:
         - models/${item.dataset}/${item.variant}
@@ -134,6 +139,8 @@ stages:
       params:
         - prior
         - data
+        - model
+        - train.precision
       outs:
         - data/prior/${item}
         - reports/figures/depth_distributions_${item}.png
@@ -145,6 +152,7 @@ stages:
         syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
         --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}
         --prior data/prior/${item.dataset}/dist_day.tsv --out models/${item.dataset}/${item.variant}
+        --plots reports/plots/${item.dataset}/${item.variant}.tsv
       deps:
         - data/raw/${item.dataset}
         - data/index/${item.dataset}
@@ -169,7 +177,11 @@ stages:
         - train_ra.kl_weight
         - train_ra.kl_direction
         - train_ra.gan_weight
+        - train_ra.static_camera_p
+        - train_ra.zero_pose_p
         - train_ra.variants.${item.variant}
+        - train_sa.cv_edge_mask
+        - prior
       outs:
         - models/${item.dataset}/${item.variant}
       plots:

@@ -6,12 +6,15 @@ One step = multi-frame encoder with the cost volume + depth decoder, the pose ne
 (+1, 0) in one call, and the mono encoder + decoder; backward of a dummy scalar over all outputs. Reference
 (issue [2/8]): Manydepth's own networks take 1.21 s at 64x192 and 2.66 s at 96x320, batch 8, on the project's
 2-core CPU. GFLOP per step is counted by torch's FlopCounterMode (convolutions and matmuls, forward +
-backward). Writes reports/benchmarks/models.tsv (median of `--repeats` steps after one warm-up).
+backward). Each configuration runs in a fresh process (peak RSS is that process's). Writes
+reports/benchmarks/models.tsv (median of `--repeats` steps after one warm-up). The machine is shared: the
+load average is recorded, and `OMP_NUM_THREADS=1` gives steadier numbers when other jobs run.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import resource
 import sys
@@ -92,7 +95,9 @@ def main(argv: list[str] | None = None) -> int:
         h, w = (int(v) for v in size.split("x"))
         for precision in args.precisions:
             for need_hl in ([False, True] if args.hl else [False]):
-                row = bench(params, h, w, args.batch, precision, need_hl, args.repeats)
+                # a fresh process per configuration, so peak RSS and allocator state are its own
+                with multiprocessing.get_context("spawn").Pool(1) as pool:
+                    row = pool.apply(bench, (params, h, w, args.batch, precision, need_hl, args.repeats))
                 print("\t".join(str(v) for v in row), flush=True)
                 rows.append(row)
     header = ["size", "batch", "precision", "channels_last", "high_level", "bins", "median_s", "min_s",

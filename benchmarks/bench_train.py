@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import resource
 import statistics
@@ -84,7 +85,7 @@ def measure(h: int, w: int, precision: str, steps: int, batch_size: int) -> dict
             "speedup_vs_reference": round(REFERENCE_S.get((h, w), float("nan")) / median, 2),
             "gflop_per_step": round(flops / 1e9, 1), "gflop_per_s": round(flops / 1e9 / median, 1),
             "peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
-            "threads": torch.get_num_threads()}
+            "threads": torch.get_num_threads(), "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "")}
 
 
 def main() -> int:
@@ -104,9 +105,11 @@ def main() -> int:
     for size in args.sizes.split(","):
         h, w = size.split("x")
         for precision in args.precisions.split(","):
+            # A busy 2-core machine stalls OpenMP's spinning barriers (x50 slower elementwise ops, measured).
+            env = {"OMP_WAIT_POLICY": "PASSIVE", **os.environ}
             out = subprocess.run([sys.executable, __file__, "--one", f"{h}:{w}:{precision}", "--steps",
                                   str(args.steps), "--batch", str(args.batch)], check=True, capture_output=True,
-                                 text=True)
+                                 text=True, env=env)
             rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
             print(rows[-1], flush=True)
     from syn2real.io import write_text

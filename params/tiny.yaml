@@ -16,14 +16,14 @@ dag:
 world:
   oracle_frames: 2
   presets:
-    nuscenes: {scenes: 4, frames_per_scene: 6, height: 48, width: 144, conditions: {day: 0.5, rain: 0.25, night: 0.25}}
-    robotcar: {scenes: 2, frames_per_scene: 5, height: 48, width: 144}
-    drivingstereo: {scenes: 2, frames_per_scene: 4, height: 48, width: 144}
+    nuscenes: {scenes: 4, frames_per_scene: 6, height: 64, width: 128, conditions: {day: 0.5, rain: 0.25, night: 0.25}}
+    robotcar: {scenes: 2, frames_per_scene: 5, height: 64, width: 128}
+    drivingstereo: {scenes: 2, frames_per_scene: 4, height: 64, width: 128}
 split:
   fractions:
     nuscenes: {train: 0.5, val: 0.5, test: 0.0}
 data:
-  height: 32
+  height: 64
   width: 96
 model:
   num_depth_bins: 8

@@ -49,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     if name not in COMMANDS:
         print(f"syn2real: unknown command '{name}'.\n\n{_usage()}", file=sys.stderr)
         return 2
+    # Busy-waiting OpenMP threads make small tensor ops ~50x slower on a shared 2-core machine; must be set
+    # before torch is imported. Export OMP_WAIT_POLICY=ACTIVE to override on a dedicated box.
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     module = importlib.import_module(COMMANDS[name][0])
     start = time.perf_counter()
     try:

@@ -54,7 +54,7 @@ def dvc_graph(root: str | Path) -> dict[str, Stage]:
                 else:
                     deps.add(_norm_path(dep.def_path))
             outs = {_norm_path(o.def_path) for o in stage.outs}
-            raw[stage.addressing] = (stage.cmd, deps, outs, params)
+            raw[stage.name] = (stage.cmd, deps, outs, params)
     all_outs = {o for _, _, outs, _ in raw.values() for o in outs}
     graph = {}
     for name, (cmd, deps, outs, params) in raw.items():

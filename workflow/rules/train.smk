@@ -24,7 +24,8 @@ rule train_day:
     wildcard_constraints:
         dataset=one_of(RUNS["train_datasets"]),
     shell:
-        "syn2real train_day --dataset {wildcards.dataset} --index {input.index} --out {output.weights} 2>&1 | tee {log}"
+        "syn2real train_day --dataset {wildcards.dataset} --index {input.index} --out {output.weights}"
+        " --plots {output.curves} 2>&1 | tee {log}"
 
 
 rule train_sa:
@@ -50,7 +51,7 @@ rule train_sa:
         variant=one_of(SA_VARIANTS),
     shell:
         "syn2real train_sa --variant {wildcards.variant} --dataset {wildcards.dataset} --index {input.index}"
-        " --paired {input.paired} --day {input.day} --out {output.weights} 2>&1 | tee {log}"
+        " --paired {input.paired} --day {input.day} --out {output.weights} --plots {output.curves} 2>&1 | tee {log}"
 
 
 rule prior:
@@ -100,4 +101,4 @@ rule train_ra:
     shell:
         "syn2real train_ra --variant {wildcards.variant} --dataset {wildcards.dataset} --index {input.index}"
         " --day {input.day} --sa {input.sa} --prior {input.prior}/dist_day.tsv --out {output.weights}"
-        " 2>&1 | tee {log}"
+        " --plots {output.curves} 2>&1 | tee {log}"

@@ -29,4 +29,5 @@ def main(argv: list[str]) -> int:
     fit(objective, dataset, params["train"], epochs=p.epochs, lr=p.lr, out_dir=args.out,
         state_dir=setup.state_dir(args), config=config, progress=not args.no_progress,
         summary={"stage": "train_day", "samples": len(dataset)})
+    setup.publish_curves(args)
     return 0

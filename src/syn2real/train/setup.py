@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import hashlib
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ import torch
 
 from syn2real.config import load_params
 from syn2real.errors import UserError
+from syn2real.io import write_text
 from syn2real.train import distributed
 from syn2real.train.distributed import DistInfo
 from syn2real.train.loop import seed_everything
@@ -27,16 +29,35 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--state-dir", type=Path, default=None,
                         help="resume state folder (default .cache/train/<ds>/<run>)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
+    parser.add_argument("--plots", type=Path, default=None,
+                        help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot)")
     return parser
+
+
+def publish_curves(args: argparse.Namespace) -> None:
+    """Copy the weights folder's curves.tsv to the DVC plots path (rank 0 only writes the weights)."""
+    curves = args.out / "curves.tsv"
+    if args.plots is not None and curves.is_file():
+        write_text(args.plots, curves.read_text())
+
+
+def relaunch_under_torchrun(devices: int) -> None:
+    """`train.devices > 1` outside torchrun: re-run this very command under torchrun (same CLI for DVC,
+    Snakemake and users), so the DAG's commands never change with the number of processes."""
+    if not Path(sys.argv[0]).name.startswith("syn2real"):
+        raise UserError(f"params key 'train.devices' = {devices} needs torchrun: run `torchrun --nproc_per_node "
+                        f"{devices} -m syn2real.cli ...` with the same arguments, or set 'train.devices: 1'.")
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={devices}",
+           "-m", "syn2real.cli", *sys.argv[1:]]
+    print("train.devices =", devices, "-> relaunching under torchrun:", " ".join(cmd[1:]), flush=True)
+    os.execv(sys.executable, cmd)
 
 
 def start(args: argparse.Namespace) -> tuple[dict[str, Any], DistInfo, torch.device]:
     """Validate params, join torchrun's process group, seed, pick the device."""
     params = load_params(args.params)
     if params["train"].devices > 1 and "WORLD_SIZE" not in os.environ:
-        raise UserError(f"params key 'train.devices' = {params['train'].devices} needs torchrun: run "
-                        f"`torchrun --nproc_per_node {params['train'].devices} -m syn2real.cli ...` with the same "
-                        f"arguments, or set 'train.devices: 1'.")
+        relaunch_under_torchrun(params["train"].devices)
     info = distributed.init_from_env()
     seed_everything(params["train"].seed)
     return params, info, distributed.default_device(info)
