@@ -16,7 +16,7 @@ dag:
 world:
   oracle_frames: 2
   presets:
-    nuscenes: {scenes: 4, frames_per_scene: 6, height: 64, width: 128, conditions: {day: 0.5, rain: 0.25, night: 0.25}}
+    nuscenes: {scenes: 6, frames_per_scene: 6, height: 64, width: 128, stop_prob: 0.0, conditions: {day: 0.34, rain: 0.33, night: 0.33}}
     robotcar: {scenes: 2, frames_per_scene: 5, height: 64, width: 128}
     drivingstereo: {scenes: 2, frames_per_scene: 4, height: 64, width: 128}
 split:

@@ -24,6 +24,21 @@ def _texture(rng: np.random.Generator, height: int, width: int, brightness: floa
     return np.clip(img * brightness * 255.0, 0, 255).astype(np.uint8)
 
 
+def _write_frame(raw: Path, scene: str, k: int, rng: np.random.Generator, height: int, width: int,
+                 brightness: float) -> dict[str, str]:
+    """Image, dense depth (2-60 m) and its every-fourth-row LiDAR-like copy; returns their relative paths."""
+    rel = {kind: f"{kind}/{scene}/{k:06d}.png" for kind in ("images", "depth", "lidar")}
+    for path in rel.values():
+        (raw / path).parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(raw / rel["images"]), _texture(rng, height, width, brightness))
+    depth = (rng.uniform(2.0, 60.0, (height, width)) * 256).astype(np.uint16)
+    lidar = np.zeros_like(depth)
+    lidar[::4] = depth[::4]
+    cv2.imwrite(str(raw / rel["depth"]), depth)
+    cv2.imwrite(str(raw / rel["lidar"]), lidar)
+    return rel
+
+
 def write_fake_raw(raw: Path, scenes: Mapping[str, str], *, frames: int = 5, height: int = 32, width: int = 96,
                    fps: float = 10.0, speed_mps: float = 5.0, stopped: Iterable[tuple[str, int]] = (),
                    seed: int = 0) -> pd.DataFrame:
@@ -47,16 +62,7 @@ def write_fake_raw(raw: Path, scenes: Mapping[str, str], *, frames: int = 5, hei
         for k in range(frames):
             if k > 0 and (scene, k) not in stopped:
                 z += speed_mps / fps
-            rel = {kind: f"{kind}/{scene}/{k:06d}.png" for kind in ("images", "depth", "lidar")}
-            for path in rel.values():
-                (raw / path).parent.mkdir(parents=True, exist_ok=True)
-            bright = 0.25 if condition == "night" else 1.0
-            cv2.imwrite(str(raw / rel["images"]), _texture(rng, height, width, bright))
-            depth = (rng.uniform(2.0, 60.0, (height, width)) * 256).astype(np.uint16)
-            lidar = np.zeros_like(depth)
-            lidar[::4] = depth[::4]
-            cv2.imwrite(str(raw / rel["depth"]), depth)
-            cv2.imwrite(str(raw / rel["lidar"]), lidar)
+            rel = _write_frame(raw, scene, k, rng, height, width, 0.25 if condition == "night" else 1.0)
             T = np.eye(4)
             T[2, 3] = z
             rows.append({"scene": scene, "frame": k, "condition": condition, "time_s": k / fps,

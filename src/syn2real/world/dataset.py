@@ -32,7 +32,11 @@ def _write_png(path: Path, array: np.ndarray) -> None:
 
 
 def _row(f: Frame, image: str, depth: str, lidar: str) -> dict:
-    K = f.K
+    # The renderer casts rays through pixel centres u + 0.5 (pixel-edge origin); the files use the
+    # OpenCV/monodepth2 convention of integer pixel centres, so the principal point moves by half a pixel.
+    K = f.K.copy()
+    K[0, 2] -= 0.5
+    K[1, 2] -= 0.5
     return {"scene": f.scene, "frame": f.frame, "condition": f.condition, "time_s": f"{f.time_s:.6f}",
             "image": image, "depth": depth, "lidar": lidar, "fx": f"{K[0, 0]:.6f}", "fy": f"{K[1, 1]:.6f}",
             "cx": f"{K[0, 2]:.6f}", "cy": f"{K[1, 2]:.6f}", "height": f.rgb.shape[0], "width": f.rgb.shape[1],
