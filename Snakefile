@@ -16,3 +16,4 @@ rule all:
     input:
         rules.tables.output,
         rules.world_figure.output,
+        expand(rules.figures.output, dataset=RUNS["train_datasets"]),

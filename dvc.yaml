@@ -145,6 +145,43 @@ stages:
         - data/prior/${item}
         - reports/figures/depth_distributions_${item}.png
 
+  figures:
+    foreach: ${dag.train_datasets}
+    do:
+      cmd: >-
+        syn2real figures --dataset ${item} --raw data/raw/${item} --index data/index/${item}
+        --day models/${item}/day --sa models/${item}/${train_ra.init_from} --out-dir reports/figures/${item}
+        --gap reports/metrics/${item}/gap.json
+      deps:
+        - data/raw/${item}
+        - data/index/${item}
+        - models/${item}/day
+        - models/${item}/${train_ra.init_from}
+        - src/syn2real/stages/figures.py
+        - src/syn2real/report/analysis.py
+        - src/syn2real/augment
+        - src/syn2real/evaluation
+        - src/syn2real/losses/reweight.py
+      params:
+        - pair
+        - data.height
+        - data.width
+        - model
+        - evaluate.min_depth
+        - evaluate.caps.${item}
+        - evaluate.clamp_max
+        - evaluate.protocols.${item}
+        - evaluate.precision
+        - train_ra.beta
+        - train_ra.denominator
+        - train_ra.init_from
+      metrics:
+        - reports/metrics/${item}/gap.json:
+            cache: false
+      outs:
+        - reports/figures/${item}/synthetic_vs_real.png
+        - reports/figures/${item}/consistency_maps.png
+
   train_ra:
     foreach: ${dag.ra_runs}
     do:

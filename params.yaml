@@ -59,7 +59,7 @@ dag:
 world:
   seed: 0                      # master seed; same seed and params => byte-identical files
   fps: 12.0                    # camera frame rate (nuScenes sweeps are ~12 Hz)
-  oracle_frames: 4             # frames per preset re-rendered under every condition (figures/tests only)
+  oracle_frames: 16            # frames per preset re-rendered under every condition (figures/tests only)
   presets:                     # one entry per dataset preset (names as in dag.datasets)
     nuscenes:                  # nuScenes-like: Boston/Singapore-style boulevard, day / rain / night
       style: boulevard         # town style: boulevard | terrace | highway
@@ -129,7 +129,8 @@ pair:
   translator: classical        # classical (image-space) | learned (small unpaired GAN) | external (md4all layout)
   seed: 0                      # noise / streak seed
   conditions: [night, rain]    # synthetic conditions to produce
-  external_root: translated    # for `external`: folder holding translated/{night,rain}/<relative path>
+  external_root: translated    # for `external`: folder of md4all's translations {night,rain}/<path>, relative to the
+                               # dataset root (nuScenes: to the version folder, <root>/trainval/translated) or absolute
   learned_epochs: 2            # for `learned`: epochs of the small CycleGAN-style translator
   learned_size: 64             # for `learned`: training crop size (px)
 

@@ -2,6 +2,7 @@
 
     python benchmarks/bench_dvc.py            # tiny profile in a temporary git copy (about 2 minutes)
     python benchmarks/bench_dvc.py --in-place # no-op timing only, on this checkout (after a `dvc repro`)
+    python benchmarks/bench_dvc.py --quick    # smoke: `dvc status` / `snakemake -n` in a copy (seconds)
 
 Writes reports/benchmarks/dvc.tsv.
 """
@@ -45,31 +46,48 @@ def reruns_after(root: Path, key: str, value: str) -> tuple[list[str], list[str]
     return stale, rules
 
 
-def main() -> None:
+def dry_runs(root: Path, repeats: int) -> list[list[object]]:
+    """DAG load + status cost without running anything: `dvc status` and `snakemake -n` (fresh copy)."""
+    rows = []
+    for what, cmd in (("dvc status (nothing built)", ["dvc", "status"]),
+                      ("snakemake -n tables (nothing built)", ["snakemake", "--cores", "1", "-n", "tables"])):
+        med, runs = median_time(lambda: sh(cmd, root), repeats=repeats, warmup=0)
+        rows.append([what, med, " ".join(f"{t:.2f}" for t in runs), ""])
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--in-place", action="store_true")
-    args = parser.parse_args()
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
     if args.in_place:
         root = Path.cwd()
-        noop, runs = median_time(lambda: sh(["dvc", "repro"], root), repeats=3)
+        noop, runs = median_time(lambda: sh(["dvc", "repro"], root), repeats=args.repeats)
         write_tsv("dvc_noop_default", ["what", "median_s", "runs_s"],
                   [["dvc repro (no-op, default DAG)", noop, " ".join(f"{t:.2f}" for t in runs)]])
-        return
+        return 0
     from conftest import copy_repo
 
     with tempfile.TemporaryDirectory() as tmp:
         root = copy_repo(Path(tmp))
+        if args.quick:
+            write_tsv("dvc_quick", ["what", "median_s", "runs_s", "snakemake"], dry_runs(root, args.repeats),
+                      ["smoke only: nothing was built, so these time DAG loading and status checks"])
+            return 0
         sh(["syn2real", "params", "use", "params/tiny.yaml"], root)
         sh(["git", "commit", "-qam", "tiny"], root)
         sh(["dvc", "repro"], root)
         sh(["snakemake", "--cores", "2", "--touch", "tables", "world_figure"], root)
-        noop, runs = median_time(lambda: sh(["dvc", "repro"], root), repeats=3)
+        noop, runs = median_time(lambda: sh(["dvc", "repro"], root), repeats=args.repeats)
         rows = [["dvc repro (no-op, tiny DAG)", f"{noop:.2f}", " ".join(f"{t:.2f}" for t in runs), ""]]
         for key, value in KEYS.items():
             stale, rules = reruns_after(root, key, value)
             rows.append([f"set {key}={value}", "", "dvc stale: " + ",".join(stale), "snakemake: " + ",".join(rules)])
-        write_tsv("dvc", ["what", "median_s", "detail", "snakemake"], rows)
+        write_tsv("dvc", ["what", "median_s", "detail", "snakemake"], rows, ["target: no-op dvc repro < 5 s"])
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -36,7 +36,7 @@ def make_batch(n: int, h: int, w: int) -> dict:
             "depth_gt": torch.rand(n, 1, 2 * h, 2 * w) * 60, "condition": ["day"] * n, "index": torch.arange(n)}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--height", type=int, default=64)
     ap.add_argument("--width", type=int, default=192)
@@ -46,10 +46,13 @@ def main() -> None:
     ap.add_argument("--frames", nargs="+", default=["single", "multi", "mono"])
     ap.add_argument("--precisions", nargs="+", default=["fp32", "bf16"])
     ap.add_argument("--channels-last", nargs="+", type=int, default=[0, 1], help="1 = NHWC, 0 = NCHW")
-    args = ap.parse_args()
+    ap.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    args = ap.parse_args(argv)
     params = load_params(REPO / "params.yaml")
     torch.manual_seed(0)
-    model = build_model(params["model"], args.height, args.width, with_mono=True).eval()
+    device = torch.device(args.device)
+    sync = torch.cuda.synchronize if device.type == "cuda" else None
+    model = build_model(params["model"], args.height, args.width, with_mono=True).to(device).eval()
     batches = [make_batch(args.batch, args.height, args.width) for _ in range(args.batches)]
     protocol = EvalProtocol("md4all", 0.1, 80.0, 80.0)
     n_frames = args.batch * args.batches
@@ -58,17 +61,20 @@ def main() -> None:
         model = model.to(memory_format=torch.channels_last if channels_last else torch.contiguous_format)
         for precision in args.precisions:
             for frames in args.frames:
-                med, times = median_time(lambda: run_evaluation(model, batches, frames, protocol,
-                                                                precision=precision), repeats=args.repeats)
+                med, times = median_time(lambda: run_evaluation(model, batches, frames, protocol, device=device,
+                                                                precision=precision), repeats=args.repeats,
+                                         sync=sync)
                 fps = n_frames / med
-                rows.append([frames, precision, channels_last, args.height, args.width, args.batch,
+                rows.append([frames, precision, device.type, channels_last, args.height, args.width, args.batch,
                              med / n_frames * 1000, fps, n_frames / min(times), torch.get_num_threads(),
                              os.getloadavg()[0]])
                 print(f"{frames:6s} {precision} channels_last={channels_last}: {fps:6.1f} frames/s "
                       f"(median of {args.repeats}, best {n_frames / min(times):.1f})")
-    write_tsv("eval", ["frames", "precision", "channels_last", "height", "width", "batch", "ms_per_frame",
-                       "frames_per_s_median", "frames_per_s_best", "threads", "load_avg_1min"], rows)
+    write_tsv("eval", ["frames", "precision", "device", "channels_last", "height", "width", "batch", "ms_per_frame",
+                       "frames_per_s_median", "frames_per_s_best", "threads", "load_avg_1min"], rows,
+              ["target: >= 50 frames/s single-frame at 64x192 (issue 7)"])
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

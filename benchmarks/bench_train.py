@@ -1,11 +1,16 @@
-"""Training-step benchmark: the whole day-objective step (networks + losses + backward + Adam), batch 8.
+"""Training-step benchmark: the whole day-objective step (networks + losses + backward + Adam).
 
-    python benchmarks/bench_train.py [--steps 5] [--sizes 64x192,96x320] [--precisions fp32,bf16]
+    python benchmarks/bench_train.py [--steps 5] [--sizes 64x192,96x320,320x576:2] [--precisions fp32,bf16]
+        [--device cpu|cuda] [--grid]
 
-Writes `reports/benchmarks/train_step.tsv`: median step time of `--steps` timed steps after one warm-up,
-peak resident memory of the process (each configuration runs in its own subprocess), FLOPs of one step
-(torch's FlopCounterMode) and achieved GFLOP/s, beside the issue-3 reference (Manydepth networks' forward +
-backward alone: 1.21 s at 64x192, 2.66 s at 96x320 on this CPU).
+Each configuration runs in its own process (peak memory is its own): one FLOP-counted warm-up step (torch's
+FlopCounterMode: convolutions and matmuls, forward + backward), then the median of `--steps` timed steps.
+`HxW:B` sets the batch of one size (default `--batch`, 8). Rows carry the issue-3 reference (Manydepth's
+networks, forward + backward alone, batch 8 on the project's 2-core CPU: 1.21 s at 64x192, 2.66 s at 96x320)
+and the achieved GFLOP/s. Writes reports/benchmarks/train_step.tsv.
+
+`--grid` instead times the first size under OMP_NUM_THREADS 1 / 2 x OMP_WAIT_POLICY default / PASSIVE and
+writes reports/benchmarks/train_threads.tsv (`best_env` picks the fastest; run_all.py uses it).
 """
 
 from __future__ import annotations
@@ -13,24 +18,27 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import resource
-import statistics
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import torch
 
-REFERENCE_S = {(64, 192): 1.21, (96, 320): 2.66}
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import median_time, parse_size, peak_rss_mib, read_tsv, reports_dir, run_child, write_tsv  # noqa
+
+REFERENCE_S = {(64, 192, 8): 1.21, (96, 320, 8): 2.66}
+GRID = [("1", None), ("1", "PASSIVE"), ("2", None), ("2", "PASSIVE")]  # (threads, OMP_WAIT_POLICY)
+COLUMNS = ["height", "width", "batch", "precision", "device", "channels_last", "compile", "median_s", "min_s",
+           "reference_s", "speedup_vs_reference", "gflop_per_step", "gflop_per_s", "peak_rss_mib",
+           "peak_gpu_mib", "threads", "omp_wait_policy"]
 
 
-def _batch(b: int, h: int, w: int) -> dict:
+def synthetic_batch(b: int, h: int, w: int, num_scales: int = 4) -> dict:
+    """A DepthDataset-shaped batch (docs/contracts.md keys) of random images and a forward-driving pose."""
     g = torch.Generator().manual_seed(0)
-    batch = {}
+    batch: dict = {}
     for f in (0, -1, 1):
-        for s in range(4):
+        for s in range(num_scales):
             x = torch.rand(b, 3, h >> s, w >> s, generator=g)
             batch[("color", f, s)] = batch[("color_aug", f, s)] = x
     K = torch.tensor([[0.6 * w, 0, w / 2, 0], [0, 0.6 * w, h / 2, 0], [0, 0, 1, 0], [0, 0, 0, 1]]).expand(b, 4, 4)
@@ -42,8 +50,15 @@ def _batch(b: int, h: int, w: int) -> dict:
     return batch
 
 
-def measure(h: int, w: int, precision: str, steps: int, batch_size: int) -> dict:
-    """One configuration, in this process: returns the row of the table."""
+def reference_ratio(h: int, w: int, batch: int, median_s: float) -> tuple[object, object]:
+    """(reference seconds, reference / ours) where a reference exists for this size and batch, else ''."""
+    ref = REFERENCE_S.get((h, w, batch))
+    return (ref, round(ref / median_s, 2)) if ref else ("", "")
+
+
+def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device: str = "cpu",
+            compile_: bool = False) -> dict:
+    """Time one configuration in this process; returns the table row as a dict."""
     from torch.utils.flop_counter import FlopCounterMode
 
     from syn2real.config import load_params
@@ -51,74 +66,97 @@ def measure(h: int, w: int, precision: str, steps: int, batch_size: int) -> dict
     from syn2real.train.loop import DTYPES, prepare_modules, to_device
     from syn2real.train.objectives.day import DayObjective
 
-    p = load_params()
+    p = load_params(Path(__file__).resolve().parents[1] / "params.yaml")
+    dev = torch.device(device)
     train = p["train"].__class__(**{**p["train"].__dict__, "precision": precision,
-                                    "channels_last": precision != "fp32"})
+                                    "channels_last": precision != "fp32", "compile": compile_})
     torch.manual_seed(0)
-    model = build_model(p["model"], h, w, with_mono=True)
+    model = build_model(p["model"], h, w, with_mono=True).to(dev)
     obj = DayObjective(model, p["train_day"], num_scales=4, min_depth=0.1, max_depth=80.0, height=h, width=w)
     prepare_modules(obj, train)
     obj.on_epoch_start(0)
     obj.train_mode()
     opt = torch.optim.Adam(obj.trainable_parameters(), lr=1e-4)
-    batch = to_device(_batch(batch_size, h, w), torch.device("cpu"), train.channels_last)
+    scaler = torch.amp.GradScaler(dev.type, enabled=precision == "fp16")
+    batch = to_device(synthetic_batch(batch_size, h, w), dev, train.channels_last)
 
     def step() -> None:
         opt.zero_grad(set_to_none=True)
-        with torch.autocast("cpu", dtype=DTYPES[precision], enabled=precision != "fp32"):
+        with torch.autocast(dev.type, dtype=DTYPES[precision], enabled=precision != "fp32"):
             loss = obj.step(batch)["loss"]
-        loss.backward()
-        opt.step()
+        scaler.scale(loss).backward()
+        scaler.step(opt)
+        scaler.update()
 
+    cuda = dev.type == "cuda"
+    sync = torch.cuda.synchronize if cuda else None
+    if compile_:
+        step()  # compilation happens here, outside the FLOP count and the timing
     with FlopCounterMode(display=False) as counter:
-        step()
-    times = []
-    for _ in range(steps):
-        t0 = time.perf_counter()
-        step()
-        times.append(time.perf_counter() - t0)
-    median = statistics.median(times)
-    flops = counter.get_total_flops()
-    return {"height": h, "width": w, "batch": batch_size, "precision": precision,
-            "channels_last": train.channels_last, "median_s": round(median, 3),
-            "reference_s": REFERENCE_S.get((h, w), float("nan")),
-            "speedup_vs_reference": round(REFERENCE_S.get((h, w), float("nan")) / median, 2),
-            "gflop_per_step": round(flops / 1e9, 1), "gflop_per_s": round(flops / 1e9 / median, 1),
-            "peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
-            "threads": torch.get_num_threads(), "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "")}
+        step()  # also the warm-up
+    median, times = median_time(step, repeats=steps, warmup=0, sync=sync)
+    gflop = counter.get_total_flops() / 1e9
+    ref, speedup = reference_ratio(h, w, batch_size, median)
+    return {"height": h, "width": w, "batch": batch_size, "precision": precision, "device": dev.type,
+            "channels_last": train.channels_last, "compile": compile_, "median_s": round(median, 3),
+            "min_s": round(min(times), 3), "reference_s": ref, "speedup_vs_reference": speedup,
+            "gflop_per_step": round(gflop, 1), "gflop_per_s": round(gflop / median, 1),
+            "peak_rss_mib": round(peak_rss_mib(), 1),
+            "peak_gpu_mib": round(torch.cuda.max_memory_allocated(dev) / 2**20, 1) if cuda else "",
+            "threads": torch.get_num_threads(), "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "default")}
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=5)
-    parser.add_argument("--batch", type=int, default=8)
-    parser.add_argument("--sizes", default="64x192,96x320")
-    parser.add_argument("--precisions", default="fp32,bf16")
-    parser.add_argument("--out", default="reports/benchmarks/train_step.tsv")
-    parser.add_argument("--one", default=None, help=argparse.SUPPRESS)
-    args = parser.parse_args()
+def child_argv(h: int, w: int, b: int, precision: str, args: argparse.Namespace) -> list[str]:
+    return [__file__, "--one", f"{h}:{w}:{b}:{precision}", "--steps", str(args.steps), "--device", args.device,
+            *(["--compile"] if args.compile else [])]
+
+
+def grid_env(threads: str, policy: str | None) -> dict[str, str | None]:
+    return {"OMP_NUM_THREADS": threads, "OMP_WAIT_POLICY": policy}
+
+
+def best_env(path: Path | None = None) -> dict[str, str | None]:
+    """The (threads, wait policy) of the last `--grid` run with the least total step time over its rows
+    (every precision counts); an empty dict when there is no grid table."""
+    path = path or reports_dir() / "train_threads.tsv"
+    if not path.is_file():
+        return {}
+    totals: dict[tuple[str, str], float] = {}
+    for r in read_tsv(path):
+        key = (r["threads"], r["omp_wait_policy"])
+        totals[key] = totals.get(key, 0.0) + float(r["median_s"])
+    threads, policy = min(totals, key=totals.__getitem__)
+    return grid_env(threads, None if policy == "default" else policy)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=5)
+    ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument("--sizes", default="64x192,96x320,320x576:2")
+    ap.add_argument("--precisions", default="fp32,bf16")
+    ap.add_argument("--device", default="cpu", help="torch device type: cpu or cuda")
+    ap.add_argument("--compile", action="store_true", help="torch.compile the networks (train.compile)")
+    ap.add_argument("--grid", action="store_true", help="threads x OMP_WAIT_POLICY grid at the first size")
+    ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
     if args.one:  # child process: one configuration, JSON on stdout
-        h, w, precision = args.one.split(":")
-        print(json.dumps(measure(int(h), int(w), precision, args.steps, args.batch)))
+        h, w, b, precision = args.one.split(":")
+        print(json.dumps(measure(int(h), int(w), int(b), precision, args.steps, args.device, args.compile)))
         return 0
+    sizes = [parse_size(s, args.batch) for s in args.sizes.split(",")]
+    envs = GRID if args.grid else [(None, None)]
     rows = []
-    for size in args.sizes.split(","):
-        h, w = size.split("x")
+    for h, w, b in sizes[:1] if args.grid else sizes:
         for precision in args.precisions.split(","):
-            # A busy 2-core machine stalls OpenMP's spinning barriers (x50 slower elementwise ops, measured).
-            env = {"OMP_WAIT_POLICY": "PASSIVE", **os.environ}
-            out = subprocess.run([sys.executable, __file__, "--one", f"{h}:{w}:{precision}", "--steps",
-                                  str(args.steps), "--batch", str(args.batch)], check=True, capture_output=True,
-                                 text=True, env=env)
-            rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
-            print(rows[-1], flush=True)
-    from syn2real.io import write_text
-
-    machine = f"# {platform.processor() or platform.machine()}, torch {torch.__version__}, " \
-              f"{torch.get_num_threads()} threads; median of {args.steps} steps after 1 warm-up\n"
-    cols = list(rows[0])
-    lines = [machine + "\t".join(cols)] + ["\t".join(str(r[c]) for c in cols) for r in rows]
-    write_text(Path(args.out), "\n".join(lines) + "\n")
+            for threads, policy in envs:
+                env = grid_env(threads, policy) if args.grid else {}
+                row = run_child(child_argv(h, w, b, precision, args), env)
+                rows.append([row[c] for c in COLUMNS])
+                print(row, flush=True)
+    write_tsv("train_threads" if args.grid else "train_step", COLUMNS, rows,
+              [f"median of {args.steps} steps after 1 FLOP-counted warm-up; one process per row; "
+               "reference = Manydepth networks' forward+backward alone, batch 8, project 2-core CPU"])
     return 0
 
 

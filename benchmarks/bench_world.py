@@ -1,37 +1,26 @@
 """Frames/s of the embedded world per preset and condition (median of several runs, CPU time and wall time).
 
-    python benchmarks/bench_world.py [--params params.yaml] [--frames 4] [--repeats 3]
+    python benchmarks/bench_world.py [--params params.yaml] [--frames 4] [--repeats 3] [--presets ...]
 
-Writes `reports/benchmarks/world.tsv` (a `# machine:` line, then one row per preset x condition) and prints
-the estimated time to generate the default data of every preset (frames weighted by condition shares).
+Writes `reports/benchmarks/world.tsv` (common.write_tsv: machine line, one row per preset x condition) and
+notes the estimated time to generate the default data of every preset (frames weighted by condition shares).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
-import numpy as np
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import write_tsv  # noqa: E402
 
-from syn2real.config import load_params
-from syn2real.world.conditions import CONDITIONS
-from syn2real.world.generator import plan_scene, render_plan_frame
-from syn2real.world.textures import NoiseBank
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (f"# machine: {cpu}; {os.cpu_count()} cores; load avg {load:.1f}; numpy {np.__version__}; "
-            f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}")
+from syn2real.config import load_params  # noqa: E402
+from syn2real.world.conditions import CONDITIONS  # noqa: E402
+from syn2real.world.generator import plan_scene, render_plan_frame  # noqa: E402
+from syn2real.world.textures import NoiseBank  # noqa: E402
 
 
 def bench(name: str, preset, world, cond: str, frames: int, repeats: int) -> tuple[float, float]:
@@ -48,30 +37,29 @@ def bench(name: str, preset, world, cond: str, frames: int, repeats: int) -> tup
     return statistics.median(cpu), statistics.median(wall)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--params", default=str(Path(__file__).resolve().parents[1] / "params.yaml"))
     ap.add_argument("--frames", type=int, default=4)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--out", default="reports/benchmarks/world.tsv")
-    args = ap.parse_args()
+    ap.add_argument("--presets", nargs="*", default=None, help="only these presets (default: all)")
+    ap.add_argument("--conditions", nargs="*", default=None, help="only these conditions (default: all)")
+    args = ap.parse_args(argv)
     world = load_params(args.params)["world"]
-    lines = [machine(), "preset\tcondition\theight\twidth\tcpu_fps\twall_fps"]
-    est_cpu = est_wall = 0.0
+    rows, est_cpu, est_wall = [], 0.0, 0.0
     for name, p in world.presets.items():
-        for cond in CONDITIONS:
+        if args.presets and name not in args.presets:
+            continue
+        for cond in args.conditions or CONDITIONS:
             cpu, wall = bench(name, p, world, cond, args.frames, args.repeats)
-            lines.append(f"{name}\t{cond}\t{p.height}\t{p.width}\t{cpu:.2f}\t{wall:.2f}")
-            print(lines[-1], flush=True)
+            rows.append([name, cond, p.height, p.width, round(cpu, 2), round(wall, 2)])
+            print(*rows[-1], sep="\t", flush=True)
             n = p.scenes * p.frames_per_scene * p.conditions.get(cond, 0) / sum(p.conditions.values())
-            n += world.oracle_frames
-            est_cpu, est_wall = est_cpu + n / cpu, est_wall + n / wall
-    lines.append(f"# estimated default generation (all presets, rendering only): {est_cpu:.0f} s CPU, "
-                 f"{est_wall:.0f} s wall at this load")
-    print(lines[-1])
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
+            est_cpu, est_wall = est_cpu + (n + world.oracle_frames) / cpu, est_wall + (n + world.oracle_frames) / wall
+    note = (f"estimated default generation of the benchmarked presets (rendering only): {est_cpu:.0f} s CPU, "
+            f"{est_wall:.0f} s wall at this load; median of {args.repeats} runs of {args.frames} frames")
+    print(note)
+    write_tsv("world", ["preset", "condition", "height", "width", "cpu_fps", "wall_fps"], rows, [note])
     return 0
 
 

@@ -41,6 +41,9 @@ data:
   source: real                 # read nuScenes / DrivingStereo in place (data.roots); the embedded world is unused
   height: 320                  # network input 320x576 (md4all resizes 1600x900 with LANCZOS, no crop)
   width: 576
+pair:
+  translator: external         # md4all's ForkGAN day->night / day->rain translations, as the paper
+  external_root: translated    # <root>/trainval/translated/{night,rain}/{samples,sweeps}/CAM_FRONT/...
 model:
   num_depth_bins: 128          # cost-volume bins (the authors' released nuScenes encoder has 128)
   hl_num_bins: 64              # high-level volume bins distilled by L_cv (authors' code: 64)

@@ -21,6 +21,8 @@ data:
   height: 320                  # network input 320x544: top-left 1280x768 crop, resized with LANCZOS
   width: 544
 pair:
+  translator: external         # md4all's ForkGAN day->night translations, as the paper
+  external_root: translated    # <root>/translated/night/<scene>/stereo/left/<ts>.png (pre-cropped)
   conditions: [night]          # RobotCar has no rain: md4all translates day -> night only
 model:
   num_depth_bins: 96           # paper: 96 cost-volume bins on RobotCar

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
+import pandas as pd
 import pytest
 
 from fakes.robotcar_fake import DT_US, FX, HAND_PIXELS, SCENES, write_fake_robotcar
 from syn2real.config import SplitFractions, SplitParams
+from syn2real.data.dataset import DepthDataset
 from syn2real.data.index import parse_matrix
 from syn2real.data.sources import real_common as rc
 from syn2real.data.sources import robotcar as rcar
@@ -81,3 +84,23 @@ def test_missing_files_are_named(tmp_path):
     (root / "models" / "stereo_wide_left.txt").unlink()
     with pytest.raises(DataError, match="stereo_wide_left.txt"):
         rcar.build_index(root, SPLIT, "robotcar", tmp_path / "gt")
+
+
+def test_dataset_crops_the_bonnet_before_resizing(tmp_path):
+    """A 1280x960 frame with an index row of 1280x768: the Dataset keeps the top-left crop, then resizes."""
+    img = np.full((960, 1280, 3), 100, np.uint8)
+    img[768:] = 250  # the bonnet rows: must not reach the network input
+    img[:384, :640] = 0  # top-left quadrant of the crop: exactly the top-left quadrant after resizing
+    cv2.imwrite(str(tmp_path / "f.png"), img)
+    row = {"scene": "s", "frame": 0, "condition": "day", "image": "f.png", "image_prev": "f.png",
+           "image_next": "f.png", "depth_gt": "", "fx": FX, "fy": FX, "cx": 640.0, "cy": 384.0, "height": 768,
+           "width": 1280, "T_prev": rc.IDENTITY, "T_next": rc.IDENTITY, "speed_mps": 0.0}
+    ds = DepthDataset(pd.DataFrame([row]), tmp_path, height=64, width=96, num_scales=1, frame_ids=(0,),
+                      train=False)
+    color = ds[0][("color", 0, 0)] * 255
+    assert float(color[:, :32, :48].max()) == 0.0 and float((color[:, 32:, :] - 100).abs().max()) < 0.5
+    assert float(ds[0][("K", 0)][1, 1]) == pytest.approx(FX * 64 / 768)  # fy scaled by the crop height
+    small = row | {"height": 1000}
+    with pytest.raises(DataError, match="f.png"):
+        DepthDataset(pd.DataFrame([small]), tmp_path, height=64, width=96, num_scales=1, frame_ids=(0,),
+                     train=False)[0]

@@ -26,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train_sa": ("syn2real.stages.train_sa", "synthetic adaptation (L_d, L_cv, L_T)"),
     "train_ra": ("syn2real.stages.train_ra", "real adaptation (consistency reweighting, KL prior)"),
     "evaluate": ("syn2real.stages.evaluate", "metrics per condition for one weights folder on one test set"),
+    "figures": ("syn2real.stages.figures", "synthetic-vs-real gap (figure + gap.json) and consistency maps"),
     "tables": ("syn2real.stages.tables", "the paper's tables and figures from our metrics"),
     "predict": ("syn2real.stages.predict", "depth for your own images from a Manydepth-format folder"),
     "params": ("syn2real.stages.params_tool", "validate params.yaml or switch it to a profile"),
@@ -78,7 +79,7 @@ def log_stage_time(name: str, argv: list[str], seconds: float, code: int) -> Non
             fcntl.flock(log, fcntl.LOCK_EX)
             if log.tell() == 0:
                 log.write("finished_utc\tstage\ttarget\twall_s\texit_code\n")
-            target = next((argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--out"), "")
+            target = next((argv[i + 1] for i, a in enumerate(argv[:-1]) if a in ("--out", "--out-dir")), "")
             stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
             log.write(f"{stamp}\t{name}\t{target}\t{seconds:.2f}\t{code}\n")
     except OSError:

@@ -16,7 +16,7 @@ from pathlib import Path
 # How a Snakemake job's wildcards spell DVC's foreach key, per rule.
 _KEY_WILDCARDS = {
     "generate": ("dataset",), "split": ("dataset",), "pair": ("dataset",), "train_day": ("dataset",),
-    "prior": ("dataset",), "train_sa": ("dataset", "variant"), "train_ra": ("dataset", "variant"),
+    "prior": ("dataset",), "figures": ("dataset",), "train_sa": ("dataset", "variant"), "train_ra": ("dataset", "variant"),
     "evaluate": ("test", "models", "run", "frames"),
 }
 _LOG_SUFFIX = re.compile(r"\s*2>&1\s*\|\s*tee\s+\S+\s*$")

@@ -10,6 +10,7 @@ import contextlib
 import errno
 import json
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -39,19 +40,61 @@ def atomic_path(target: str | Path, *, directory: bool = False) -> Iterator[Path
     target = Path(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{target.name}-", dir=target.parent))
+        # The pid in the name lets a later writer of the same target remove what a killed one left behind.
+        tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{target.name}-{os.getpid()}-", dir=target.parent))
     except OSError as err:
         raise _explain_os_error(err, target) from err
     work = tmp if directory else tmp / target.name
     try:
         yield work
-        if target.is_dir() and not target.is_symlink():
-            shutil.rmtree(target)
-        os.replace(work, target)
+        _swap(work, target, tmp)
+        remove_stale_temps(target)
     except OSError as err:
         raise _explain_os_error(err, target) from err
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _swap(work: Path, target: Path, tmp: Path) -> None:
+    """Rename `work` to `target`; an existing target folder is moved aside first, and put back on failure,
+    so a failed swap (read-only folder, full disk) leaves the previous output unchanged."""
+    if not target.is_dir() or target.is_symlink():
+        os.replace(work, target)
+        return
+    aside = tmp.parent / f"{tmp.name}-old"  # a `.tmp-<name>-<pid>-*` name: a killed swap is cleaned later
+    os.replace(target, aside)
+    try:
+        os.replace(work, target)
+    except OSError:
+        os.replace(aside, target)
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by another user
+        return True
+    return True
+
+
+def remove_stale_temps(target: str | Path) -> list[Path]:
+    """Remove `.tmp-<name>-<pid>-*` siblings of `target` whose writer process is gone (killed mid-write).
+
+    Temps of a live process (another writer of the same target) are left alone. Returns the removed paths.
+    """
+    target = Path(target)
+    pattern = re.compile(rf"\.tmp-{re.escape(target.name)}-(\d+)-[a-z0-9_]+(-old)?")
+    removed = []
+    for sibling in target.parent.glob(".tmp-*"):
+        match = pattern.fullmatch(sibling.name)
+        if match and int(match.group(1)) != os.getpid() and not _alive(int(match.group(1))):
+            shutil.rmtree(sibling, ignore_errors=True)
+            removed.append(sibling)
+    return removed
 
 
 def write_text(path: str | Path, text: str) -> None:

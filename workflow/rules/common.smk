@@ -24,6 +24,9 @@ TRACKED = {
     "evaluate": ["evaluate.min_depth", "evaluate.caps.{test}", "evaluate.clamp_max", "evaluate.protocols.{test}",
                  "evaluate.batch_size", "evaluate.precision", "evaluate.channels_last", "evaluate.figure_samples",
                  "data.height", "data.width"],
+    "figures": ["pair", "data.height", "data.width", "model", "evaluate.min_depth", "evaluate.caps.{dataset}",
+                "evaluate.clamp_max", "evaluate.protocols.{dataset}", "evaluate.precision", "train_ra.beta",
+                "train_ra.denominator", "train_ra.init_from"],
     "tables": ["tables", "dag"],
 }
 

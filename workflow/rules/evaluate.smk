@@ -37,6 +37,7 @@ rule tables:
     message: "The paper's tables from our metrics"
     input:
         metrics=[path for ev in EVALS.values() for path in eval_outputs(ev)],
+        gaps=expand("reports/metrics/{dataset}/gap.json", dataset=RUNS["train_datasets"]),
         code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
     output:
         tables=directory("reports/tables"),

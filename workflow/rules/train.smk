@@ -102,3 +102,27 @@ rule train_ra:
         "syn2real train_ra --variant {wildcards.variant} --dataset {wildcards.dataset} --index {input.index}"
         " --day {input.day} --sa {input.sa} --prior {input.prior}/dist_day.tsv --out {output.weights}"
         " --plots {output.curves} 2>&1 | tee {log}"
+
+
+rule figures:
+    message: "Synthetic-vs-real gap and consistency maps ({wildcards.dataset})"
+    input:
+        raw="data/raw/{dataset}",
+        index="data/index/{dataset}",
+        day="models/{dataset}/day",
+        sa="models/{dataset}/" + INIT_FROM,
+        code=["src/syn2real/stages/figures.py", "src/syn2real/report/analysis.py", "src/syn2real/augment",
+              "src/syn2real/evaluation", "src/syn2real/losses/reweight.py"],
+    output:
+        gap="reports/metrics/{dataset}/gap.json",
+        gap_figure="reports/figures/{dataset}/synthetic_vs_real.png",
+        maps="reports/figures/{dataset}/consistency_maps.png",
+    params:
+        tracked=tracked("figures"),
+    log:
+        "logs/figures/{dataset}.log",
+    wildcard_constraints:
+        dataset=one_of(RUNS["train_datasets"]),
+    shell:
+        "syn2real figures --dataset {wildcards.dataset} --raw {input.raw} --index {input.index} --day {input.day}"
+        " --sa {input.sa} --out-dir reports/figures/{wildcards.dataset} --gap {output.gap} 2>&1 | tee {log}"

@@ -50,25 +50,53 @@ class ClassicalTranslator:
         return to_uint8(classical.TRANSLATIONS[condition](to_float(image), rng))
 
 
-class ExternalTranslator:
-    """Already-translated images in md4all's layout: `<root>/<condition>/<original relative path>`.
+# nuScenes version folders (md4all layout `<root>/trainval/v1.0-trainval/`) that start the index paths.
+NUSCENES_VERSION_FOLDERS = ("trainval", "mini", "test")
 
-    `root` is `pair.external_root` (relative to the dataset root unless absolute), e.g. nuScenes'
-    `trainval/translated/night/samples/CAM_FRONT/<name>.jpg`. Images are resized to the daytime size.
+
+def external_path(dataset_root: str | Path, external_root: str | Path, condition: str, key: str) -> Path:
+    """Where md4all keeps the translated `condition` version of the image at index path `key`.
+
+    md4all opens `join(<translation root>/<condition>, <file name relative to the devkit dataroot>)`, and its
+    nuScenes translation root lives inside the version folder: `<root>/trainval/translated/night/samples/...`.
+    Our nuScenes index paths start with that version folder (`trainval/samples/...`), so it is moved in front
+    of `external_root`; every other key (RobotCar `<scene>/stereo/left/<ts>.png`) is used as it is. An absolute
+    `external_root` stays absolute (then it is md4all's `LOAD.*_TRANSLATION_PATH` without the condition).
+
+    Args:
+        dataset_root: the dataset root (`data.roots.<ds>`), which index paths are relative to.
+        external_root: `pair.external_root`, e.g. `translated`.
+        condition: `night` | `rain`.
+        key: index image path relative to `dataset_root`.
+    """
+    head, _, rest = key.partition("/")
+    base, rel = Path(dataset_root), key
+    if head in NUSCENES_VERSION_FOLDERS and rest:
+        base, rel = base / head, rest
+    return base / external_root / condition / rel
+
+
+class ExternalTranslator:
+    """Already-translated images (md4all's ForkGAN outputs) in md4all's layout (see `external_path`).
+
+    nuScenes `<root>/trainval/translated/{night,rain}/samples/CAM_FRONT/<name>.jpg` for the index path
+    `trainval/samples/CAM_FRONT/<name>.jpg` (sweeps likewise); RobotCar `<root>/translated/night/<rel>`.
+    With `external_root` left empty, `root` (or, for nuScenes keys, `root/<version folder>`) holds
+    `{night,rain}/...` directly. Images are resized to the daytime size.
     """
 
-    def __init__(self, root: str | Path) -> None:
-        self.root = Path(root)
+    def __init__(self, root: str | Path, external_root: str | Path = "") -> None:
+        self.root, self.external_root = Path(root), Path(external_root)
 
     def path(self, condition: str, key: str) -> Path:
-        return self.root / condition / key
+        return external_path(self.root, self.external_root, condition, key)
 
     def translate(self, image: np.ndarray, condition: str, key: str) -> np.ndarray:
         from syn2real.data.dataset import read_rgb, resize
 
         path = self.path(condition, key)
         if not path.is_file():
-            raise DataError(f"translated image '{path}' is missing; put md4all's translations under "
-                            f"'{self.root}/{{night,rain}}/<original relative path>' or set 'pair.translator' "
-                            f"to classical.")
+            raise DataError(f"translated image '{path}' is missing; put md4all's {condition} translation of "
+                            f"'{key}' there (layout: docs/datasets.md, 'Translated images'; sweeps used as "
+                            f"context frames need one too), or set 'pair.translator' to classical.")
         return resize(read_rgb(path), image.shape[0], image.shape[1])

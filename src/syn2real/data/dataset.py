@@ -24,8 +24,10 @@ the GT, but **not the relative pose**, exactly as the authors' code (a small inc
 Augmentation (train only), drawn per item from a generator seeded by (seed, epoch, index), so batches are
 identical across runs, DataLoader workers, DDP ranks and resumes: colour jitter with probability `jitter_p`
 (monodepth2: one random order and one set of factors for all frames of a sample), horizontal flip with
-probability `flip_p`. Images whose size differs from the row's `height` x `width` raise `DataError`, because
-the stored intrinsics would no longer describe them; synthetic override images are only resized.
+probability `flip_p`. An image larger than the row's `height` x `width` is cropped to its top-left
+`height` x `width` before resizing (RobotCar: the index declares the 1280x768 crop of the 1280x960 frames, which
+drops the bonnet; K is given at the crop); a smaller image raises `DataError`, because the stored intrinsics
+would no longer describe it. Synthetic override images are only resized (md4all stores them pre-cropped).
 """
 
 from __future__ import annotations
@@ -98,6 +100,19 @@ def read_depth(path: Path, scale: float = 256.0) -> np.ndarray:
         raise DataError(f"cannot read depth '{path}' as a single-channel 16-bit PNG (missing, corrupt or "
                         f"wrong format); regenerate it (`dvc repro generate`).")
     return raw.astype(np.float32) / scale
+
+
+def crop_to_row(img: np.ndarray, height: int, width: int, path: Path) -> np.ndarray:
+    """The top-left (height, width) of an image at least that large (RobotCar: 1280x960 -> 1280x768).
+
+    The crop keeps the top-left origin, so the row's intrinsics (given at the crop) stay valid; a smaller
+    image, or one of another size with no crop declared, means the index no longer describes the file.
+    """
+    if img.shape[0] < height or img.shape[1] < width:
+        raise DataError(f"image '{path}' is {img.shape[1]}x{img.shape[0]} but its index row says "
+                        f"{width}x{height}, so its intrinsics would be wrong; rerun `dvc repro split` on the "
+                        f"current raw data.")
+    return img[:height, :width]
 
 
 def resize(img: np.ndarray, height: int, width: int) -> np.ndarray:
@@ -218,11 +233,7 @@ class DepthDataset(Dataset):
 
     def _load_frame(self, rel: str, row: Mapping) -> torch.Tensor:
         path = self.root / rel
-        img = read_rgb(path)
-        if img.shape[:2] != (int(row["height"]), int(row["width"])):
-            raise DataError(f"image '{path}' is {img.shape[1]}x{img.shape[0]} but its index row says "
-                            f"{row['width']}x{row['height']}, so its intrinsics would be wrong; rerun "
-                            f"`dvc repro split` on the current raw data.")
+        img = crop_to_row(read_rgb(path), int(row["height"]), int(row["width"]), path)
         return to_tensor(resize(img, self.height, self.width))
 
     def _depth(self, row: Mapping) -> torch.Tensor:

@@ -8,7 +8,7 @@ Means are over images (each image weighs the same), not over pixels.
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 from syn2real.config import CONDITIONS
 from syn2real.evaluation.metrics import METRIC_NAMES
@@ -41,11 +41,15 @@ def mean_metrics(rows: Sequence[Mapping[str, float]], suffix: str = "") -> dict[
     return out
 
 
-def aggregate_rows(rows: Sequence[Mapping[str, float | str]]) -> dict:
+def aggregate_rows(rows: Sequence[Mapping[str, float | str]],
+                   groups: Callable[[str], Iterable[str]] = condition_groups) -> dict:
     """Per-condition and overall means, raw and median-scaled.
 
     Args:
         rows: per-image rows (``condition``, raw metrics, ``*_median`` metrics). Must be non-empty.
+        groups: label -> the groups an image belongs to; real data passes md4all's rule on ``condition_fine``
+            (``syn2real.data.sources.real_common.eval_groups``: ``day-clear`` -> day, ``night-rain`` -> night
+            and rain), because splitting ``day-clear`` on ``-`` would invent a ``clear`` group.
 
     Returns:
         ``{cond: {...}, "all": {...}, "median_scaled": {cond: {...}, "all": {...}}}``, conditions in the order
@@ -55,7 +59,7 @@ def aggregate_rows(rows: Sequence[Mapping[str, float | str]]) -> dict:
         raise ValueError("no per-image rows to aggregate")
     members: dict[str, list] = {}
     for row in rows:
-        for group in condition_groups(str(row["condition"])):
+        for group in groups(str(row["condition"])):
             members.setdefault(group, []).append(row)
     order = _group_order(members)
     result: dict = {g: mean_metrics(members[g]) for g in order}

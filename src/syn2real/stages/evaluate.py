@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import io
 from pathlib import Path
+from typing import Callable, Iterable
 
 import numpy as np
 import pandas as pd
@@ -16,7 +17,7 @@ import torch
 
 from syn2real.config import load_params
 from syn2real.errors import DataError, UserError
-from syn2real.evaluation.aggregate import aggregate_rows, format_table
+from syn2real.evaluation.aggregate import aggregate_rows, condition_groups, format_table
 from syn2real.evaluation.inference import FRAMES, EvalProtocol, run_evaluation
 from syn2real.io import atomic_path, write_json, write_text
 
@@ -79,6 +80,30 @@ def save_samples(path: Path, samples: list[dict]) -> None:
             np.savez_compressed(fh, **arrays)
 
 
+# Images per md4all condition group in the paper's test sets (nuScenes val: 6019 images, 120 night-rain in both).
+PAPER_GROUP_COUNTS = {("nuscenes", "val"): {"day": 4449, "rain": 1088, "night": 602}}
+
+
+def md4all_groups(rows: list[dict], index_rows: pd.DataFrame, test: str, split: str
+                  ) -> tuple[list[dict], Callable[[str], Iterable[str]]]:
+    """Relabel scored rows with `condition_fine` (real data) and return md4all's grouping rule for them.
+
+    Without a `condition_fine` column (the embedded world) rows and the default grouping are kept. Prints the
+    images per group next to the paper's counts, so a run on the full dataset can be checked at a glance.
+    """
+    if "condition_fine" not in index_rows.columns:
+        return rows, condition_groups
+    from syn2real.data.sources.real_common import eval_group_counts, eval_groups
+
+    fine = index_rows["condition_fine"].to_numpy()
+    rows = [{**r, "condition": str(fine[r["index"]])} for r in rows]
+    counts = eval_group_counts(pd.DataFrame({"condition_fine": [r["condition"] for r in rows]}))
+    paper = PAPER_GROUP_COUNTS.get((test, split))
+    print(f"{test}/{split}: images per md4all condition group {counts}"
+          + (f" (paper: {paper})" if paper else "") + f"; {len(rows)} of {len(index_rows)} have valid GT")
+    return rows, eval_groups
+
+
 def _protocol(params: dict, test: str) -> EvalProtocol:
     ev = params["evaluate"]
     for key, table in (("caps", ev.caps), ("protocols", ev.protocols)):
@@ -108,7 +133,8 @@ def main(argv: list[str]) -> int:
         raise DataError(f"no image of split '{args.split}' in '{index_dir}' has valid ground truth "
                         f"({protocol.min_depth} < gt < {protocol.cap}); check the depth_gt column and the "
                         f"GT encoding (metres x 256).")
-    metrics = aggregate_rows(rows)
+    rows, groups = md4all_groups(rows, index_rows, args.test, args.split)
+    metrics = aggregate_rows(rows, groups)
     out = Path(args.out)
     write_text(out.with_suffix(".tsv"), rows_to_tsv(rows, index_rows))
     save_samples(out.with_suffix(".samples.npz"), samples)

@@ -47,7 +47,7 @@ def make_translator(params: PairParams, root: Path, train: pd.DataFrame, conditi
     if params.translator == "classical":
         return ClassicalTranslator(params.seed)
     if params.translator == "external":
-        return ExternalTranslator(root / params.external_root)
+        return ExternalTranslator(root, params.external_root)  # md4all layout: augment.external_path
     from syn2real.augment.learned import LearnedTranslator
 
     day = _load(root, sorted(set(train.loc[train["condition"] == "day", "image"])), size)
@@ -68,7 +68,9 @@ def translate_all(translator: Translator, root: Path, frames: list[str], conditi
             (out / target).parent.mkdir(parents=True, exist_ok=True)
             img = translator.translate(day, condition, rel)
             if not cv2.imwrite(str(out / target), cv2.cvtColor(img, cv2.COLOR_RGB2BGR)):
-                raise DataError(f"cannot write '{out / target}'.")
+                raise DataError(f"cannot write '{out / target}' (disk full or folder not writable?); free "
+                                f"disk space or fix the permissions of '{out.parent}' and rerun. Nothing was "
+                                f"left behind.")
             rows.append((condition, rel, target))
     return pd.DataFrame(rows, columns=list(MANIFEST_COLUMNS))
 

@@ -69,6 +69,16 @@ def _check_columns(df: pd.DataFrame | None, split: str, dataset: str) -> pd.Data
     return df[[*INDEX_COLUMNS, *(c for c in df.columns if c not in INDEX_COLUMNS)]]
 
 
+def meta_counts(index: dict[str, pd.DataFrame]) -> dict[str, dict[str, int]]:
+    """meta.json counts: md4all's overlapping evaluation groups where the adapter gives `condition_fine`
+    (real data: nuScenes night-rain counts in night and rain, day means day-clear), else plain conditions."""
+    if all("condition_fine" in df.columns for df in index.values()):
+        from syn2real.data.sources.real_common import condition_counts
+
+        return condition_counts(index)
+    return counts(index)
+
+
 def write_index(folder: Path, index: dict[str, pd.DataFrame], meta: dict) -> None:
     """Write `{train,val,test}.csv` + `meta.json` into `folder` (the atomic temp folder)."""
     for split in SPLITS:
@@ -86,9 +96,10 @@ def main(argv: list[str]) -> int:
     params = load_params(args.params)
     with atomic_path(args.out, directory=True) as tmp:
         index, root = build(args.dataset, args.raw, params["data"].source, params["split"], tmp / "gt")
-        table = counts(index)
+        table = meta_counts(index)
         write_index(tmp, index, {"dataset": args.dataset, "source": params["data"].source, "root": root,
                                  "gt_scale": GT_SCALE, "counts": table})
-    print(f"{args.dataset}: samples per split x condition -> {args.out}")
+    groups = "md4all condition group (overlapping)" if "condition_fine" in index["train"].columns else "condition"
+    print(f"{args.dataset}: samples per split x {groups} -> {args.out}")
     print(counts_table(table))
     return 0

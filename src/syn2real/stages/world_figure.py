@@ -79,6 +79,20 @@ def draw(samples: dict[str, dict], out: Path) -> None:
     plt.close(fig)
 
 
+def draw_placeholder(out: Path, text: str) -> None:
+    """A small PNG holding only `text` (the DVC/Snakemake output must exist)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(4, 1))
+    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=8)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", metadata={"Software": None})
+    plt.close(fig)
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="syn2real world_figure", description=__doc__.splitlines()[0])
     parser.add_argument("--raw", required=True, type=Path, help="folder holding data/raw/<dataset>/")
@@ -86,7 +100,12 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--pick", type=int, default=0, help="which oracle frame of each preset to show")
     parser.add_argument("--params", default="params.yaml")
     args = parser.parse_args(argv)
-    world = load_params(args.params)["world"]
+    params = load_params(args.params)
+    world = params["world"]
+    if params["data"].source == "real":  # the DAG keeps its shape on real data; there is no world to show
+        draw_placeholder(args.out, "data.source is real: the embedded world is not used")
+        print(f"world_figure: data.source is real; placeholder -> {args.out}")
+        return 0
     samples = {}
     for name in world.presets:
         sample = oracle_sample(args.raw / name, args.pick)

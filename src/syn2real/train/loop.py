@@ -134,7 +134,10 @@ def prepare_modules(objective: Any, params: TrainParams) -> None:
         if params.channels_last:
             m.to(memory_format=torch.channels_last)
         if params.compile:
-            m.compile()
+            # `Module.compile` only wraps `__call__`; a container used through other methods (the whole
+            # Syn2RealModel: forward_multi / predict_pose) would compile nothing, so compile its parts.
+            for part in [m] if type(m).forward is not torch.nn.Module.forward else m.children():
+                part.compile()
 
 
 def _check_finite(terms: dict[str, torch.Tensor], info: DistInfo) -> str | None:

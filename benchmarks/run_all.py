@@ -1,0 +1,149 @@
+"""Run every benchmark in sequence and write their tables under reports/benchmarks/.
+
+    python benchmarks/run_all.py             # full suite (about 30-40 min on a quiet 2-core CPU)
+    python benchmarks/run_all.py --quick     # smoke of every benchmark (a few minutes), tables in quick/
+    python benchmarks/run_all.py --list      # print the plan only
+    python benchmarks/run_all.py --only train eval  |  --skip dvc  |  --device cuda
+
+Order: world renderer frames/s -> data loader samples/s -> the training step under OMP_NUM_THREADS 1/2 x
+OMP_WAIT_POLICY default/PASSIVE (`train_threads.tsv`) -> the network forward+backward alone (`models.tsv`) ->
+the whole training step at 64x192, 96x320 and 320x576 (`train_step.tsv`) -> evaluation frames/s
+(`eval.tsv`) -> DVC no-op and one-key-change reruns (`dvc.tsv`). The torch benchmarks after the grid run
+under its fastest setting. Each benchmark is its own process; a failing one is reported and the rest still
+run. `summary.tsv` lists every step with its status, wall time and environment; the exit code is 1 if any
+step failed. `--quick` writes to reports/benchmarks/quick/ so smoke numbers never replace real ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import REPO, child_env, write_tsv  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+
+
+@dataclasses.dataclass(frozen=True)
+class Step:
+    name: str
+    script: str
+    args: tuple[str, ...]
+    best_env: bool = False  # run under the fastest threads / wait policy of the train_threads grid
+
+
+def _full(device: str) -> list[Step]:
+    gpu = device != "cpu"
+    dev = ("--device", device)
+    return [
+        Step("world", "bench_world.py", ("--frames", "4", "--repeats", "3")),
+        Step("loader", "bench_loader.py", ("--scenes", "4", "--frames-per-scene", "8", "--workers", "0", "1",
+                                           "2", "--repeats", "3", *dev)),
+        *([] if gpu else [Step("train_threads", "bench_train.py", ("--grid", "--sizes", "64x192",
+                                                                    "--precisions", "fp32,bf16", "--steps", "5"))]),
+        *([] if gpu else [Step("models", "bench_models.py", ("--sizes", "64x192", "96x320", "--repeats", "5"),
+                               best_env=True)]),
+        # 320x576 at batch 2 on the CPU (batch 8 there is ~4x the memory and minutes per step); GPU: paper batch 12
+        Step("train", "bench_train.py", ("--sizes", "64x192,96x320,320x576:12" if gpu else
+                                         "64x192,96x320,320x576:2", "--precisions",
+                                         "fp32,bf16,fp16" if gpu else "fp32,bf16", "--steps", "5", *dev),
+             best_env=True),
+        Step("eval", "bench_eval.py", ("--repeats", "5", *dev), best_env=True),
+        Step("dvc", "bench_dvc.py", ("--repeats", "3")),
+    ]
+
+
+def _quick(device: str) -> list[Step]:
+    gpu = device != "cpu"
+    dev = ("--device", device)
+    return [
+        Step("world", "bench_world.py", ("--frames", "1", "--repeats", "1", "--presets", "nuscenes",
+                                         "--conditions", "day", "night")),
+        Step("loader", "bench_loader.py", ("--scenes", "2", "--frames-per-scene", "6", "--workers", "0", "1",
+                                           "--batch", "4", "--repeats", "1", *dev)),
+        *([] if gpu else [Step("train_threads", "bench_train.py", ("--grid", "--sizes", "64x64:2", "--precisions",
+                                                                    "bf16", "--steps", "1"))]),
+        *([] if gpu else [Step("models", "bench_models.py", ("--sizes", "64x64", "--batch", "2", "--repeats",
+                                                              "1", "--precisions", "fp32"), best_env=True)]),
+        Step("train", "bench_train.py", ("--sizes", "64x192:2", "--precisions", "fp32,bf16", "--steps", "1",
+                                         *dev), best_env=True),
+        Step("eval", "bench_eval.py", ("--repeats", "1", "--batch", "4", "--batches", "1", "--frames", "single",
+                                       "--precisions", "fp32", "bf16", "--channels-last", "1", *dev),
+             best_env=True),
+        Step("dvc", "bench_dvc.py", ("--quick", "--repeats", "1")),
+    ]
+
+
+def plan(quick: bool, device: str = "cpu", only: list[str] | None = None,
+         skip: list[str] | None = None) -> list[Step]:
+    """The benchmark steps to run, in order, filtered by `only` / `skip` step names."""
+    steps = (_quick if quick else _full)(device)
+    names = {s.name for s in steps}
+    unknown = sorted((set(only or []) | set(skip or [])) - names)
+    if unknown:
+        raise SystemExit(f"unknown benchmark step(s) {unknown}; choose from {sorted(names)}")
+    return [s for s in steps if (not only or s.name in only) and s.name not in (skip or [])]
+
+
+def out_dir(quick: bool) -> Path:
+    base = Path(os.environ.get("SYN2REAL_BENCH_DIR", REPO / "reports" / "benchmarks"))
+    return base / "quick" if quick else base
+
+
+def step_env(step: Step, bench_dir: Path) -> dict[str, str | None]:
+    """Environment overrides of one step: the output folder, and the grid's fastest threads / policy."""
+    env: dict[str, str | None] = {"SYN2REAL_BENCH_DIR": str(bench_dir)}
+    if step.best_env:
+        from bench_train import best_env
+
+        env.update(best_env(bench_dir / "train_threads.tsv"))
+    return env
+
+
+def run_step(step: Step, env: dict[str, str | None]) -> tuple[int, float]:
+    """(exit code, wall seconds) of one benchmark run in its own process, output streamed through."""
+    print(f"\n=== {step.name}: python benchmarks/{step.script} {' '.join(step.args)}", flush=True)
+    start = time.perf_counter()
+    code = subprocess.call([sys.executable, str(HERE / step.script), *step.args], cwd=REPO, env=child_env(env))
+    return code, time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="short smoke of every benchmark")
+    ap.add_argument("--device", default="cpu", help="cpu or cuda (loader, train and eval benchmarks)")
+    ap.add_argument("--only", nargs="+", default=None, help="step names to run")
+    ap.add_argument("--skip", nargs="+", default=None, help="step names to leave out")
+    ap.add_argument("--list", action="store_true", help="print the plan and exit")
+    args = ap.parse_args(argv)
+    steps = plan(args.quick, args.device, args.only, args.skip)
+    bench_dir = out_dir(args.quick)
+    if args.list:
+        for s in steps:
+            print(f"{s.name:14s} python benchmarks/{s.script} {' '.join(s.args)}")
+        return 0
+    rows = []
+    for s in steps:
+        env = step_env(s, bench_dir)
+        code, wall = run_step(s, env)
+        shown = " ".join(f"{k}={'(unset)' if v is None else v}" for k, v in env.items()
+                         if k != "SYN2REAL_BENCH_DIR")
+        rows.append([s.name, "ok" if code == 0 else f"FAILED (exit {code})", round(wall, 1), shown,
+                     f"benchmarks/{s.script} {' '.join(s.args)}"])
+    os.environ["SYN2REAL_BENCH_DIR"] = str(bench_dir)
+    write_tsv("summary", ["step", "status", "wall_s", "env", "command"], rows,
+              ["quick smoke: numbers are not measurements" if args.quick else "full suite"])
+    failed = [r[0] for r in rows if r[1] != "ok"]
+    print(f"\n{len(rows) - len(failed)}/{len(rows)} benchmarks ok" + (f"; failed: {failed}" if failed else "")
+          + f"; tables in {bench_dir}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
