@@ -119,9 +119,9 @@ data:
   num_scales: 4                # decoder scales (full, 1/2, 1/4, 1/8)
   jitter_p: 0.5                # probability of monodepth2 colour jitter per sample
   brightness: 0.2              # colour-jitter ranges (monodepth2: 0.2 / 0.2 / 0.2 / 0.1)
-  contrast: 0.2
-  saturation: 0.2
-  hue: 0.1
+  contrast: 0.2               # jitter: contrast factor range 1 +- contrast
+  saturation: 0.2             # jitter: saturation factor range 1 +- saturation
+  hue: 0.1                    # jitter: hue shift range +- hue
   flip_p: 0.5                  # probability of a horizontal flip (principal point mirrored)
 
 # Stage `pair`: the translator Phi_aug that makes synthetic adverse images from daytime ones.
@@ -139,11 +139,11 @@ model:
   num_layers: 18               # ResNet depth: 18 (paper) | 50
   pretrained_path: null        # local ImageNet ResNet weights file (.pth); null = random init, never downloaded
   min_depth: 0.1               # disp_to_depth range (the authors use 0.1-80)
-  max_depth: 80.0
+  max_depth: 80.0              # disp_to_depth maximum (m)
   cost_volume_mode: dot        # dot (paper: dot product) | difference (Manydepth's L1 difference)
   num_depth_bins: 32           # matching bins (paper: 128 nuScenes / 96 RobotCar)
   min_depth_bin: 3.5           # fixed bin range, as the paper (Manydepth adapts it; the paper fixes 3.5-80)
-  max_depth_bin: 80.0
+  max_depth_bin: 80.0          # matching bins' far end (m)
   hl_num_bins: 16              # bins of the high-level (layer-2, 1/8 res) volume distilled by L_cv (code: 64)
 
 # Training loop shared by train_day, train_sa and train_ra.
@@ -163,7 +163,7 @@ train:
 
 # Stage `train_day`: Manydepth with its mono teacher, self-supervised on daytime video.
 train_day:
-  epochs: 8
+  epochs: 8                    # passes over the daytime training samples
   lr: 2.0e-4                   # overrides train.lr for the day model (md4all: 2e-4)
   ssim_weight: 0.85            # photometric = 0.85 SSIM + 0.15 L1
   smoothness_weight: 1.0e-3    # edge-aware smoothness on mean-normalised disparity
@@ -182,19 +182,19 @@ prior:
 
 # Stage `train_sa`: Synthetic Adaptation L_syn = w_d L_d + w_cv L_cv + w_T L_T (+ w_feat L_feat ablation).
 train_sa:
-  epochs: 4
+  epochs: 4                    # passes over the daytime training samples (each with its mix draw)
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
   cv_edge_mask: fixed          # fixed | official (the authors' H/W-swapped edge mask; see official-implementation.md)
   static_camera_p: 0.25        # student-only Manydepth static-camera augmentation (authors' SA/RA: 0.25)
   zero_pose_p: 0.25            # student-only zero-pose augmentation (authors: 0.25; teachers never augmented)
-  variants:
+  variants:                    # weights per SA variant (dag.sa_runs picks which are trained)
     sa-ld: {w_d: 1.0, w_cv: 0.0, w_T: 0.0, w_feat: 0.0}     # L_d only: the paper's "Manydepth + md4all"
     sa-feat: {w_d: 1.0, w_cv: 0.0, w_T: 0.0, w_feat: 1.0}   # L_d + L_feat ablation
     sa-cv: {w_d: 1.0, w_cv: 1.0, w_T: 1.0, w_feat: 0.0}     # full SA: L_d + L_cv + L_T
 
 # Stage `train_ra`: Real Adaptation L_real = w_cd L_cd + w_kl L_KL + w_cv L_cv + w_T L_T.
 train_ra:
-  epochs: 3
+  epochs: 3                    # passes over the real training samples of all conditions
   init_from: sa-cv             # SA variant that initialises the student and serves as frozen Phi_syn
   beta: 1.0                    # C = exp(-beta |D_syn - D_day| / D_syn)
   epsilon: 1.0                 # W = C + epsilon
@@ -204,7 +204,7 @@ train_ra:
   gan_weight: 0.01             # weight of the depth-map discriminator loss in ra-gan
   static_camera_p: 0.25        # student-only static-camera augmentation (as train_sa)
   zero_pose_p: 0.25            # student-only zero-pose augmentation (as train_sa)
-  variants:
+  variants:                    # per RA variant: consistency reweighting on/off and which structure prior
     ra-plain: {reweight: false, prior: none}   # pseudo-labels only (W = 1), no prior
     ra-cr: {reweight: true, prior: none}       # consistency reweighting
     ra-full: {reweight: true, prior: kl}       # CR + KL structure prior: the paper's method

@@ -1,13 +1,14 @@
 """Training-step benchmark: the whole day-objective step (networks + losses + backward + Adam).
 
     python benchmarks/bench_train.py [--steps 5] [--sizes 64x192,96x320,320x576:2] [--precisions fp32,bf16]
-        [--device cpu|cuda] [--grid]
+        [--device cpu|cuda] [--grid] [--compile]
 
 Each configuration runs in its own process (peak memory is its own): one FLOP-counted warm-up step (torch's
 FlopCounterMode: convolutions and matmuls, forward + backward), then the median of `--steps` timed steps.
 `HxW:B` sets the batch of one size (default `--batch`, 8). Rows carry the issue-3 reference (Manydepth's
 networks, forward + backward alone, batch 8 on the project's 2-core CPU: 1.21 s at 64x192, 2.66 s at 96x320)
-and the achieved GFLOP/s. Writes reports/benchmarks/train_step.tsv.
+and the achieved GFLOP/s. A configuration that fails (e.g. out of memory) leaves a `failed` row and the
+others still run. Writes reports/benchmarks/train_step.tsv.
 
 `--grid` instead times the first size under OMP_NUM_THREADS 1 / 2 x OMP_WAIT_POLICY default / PASSIVE and
 writes reports/benchmarks/train_threads.tsv (`best_env` picks the fastest; run_all.py uses it).
@@ -122,7 +123,7 @@ def best_env(path: Path | None = None) -> dict[str, str | None]:
     if not path.is_file():
         return {}
     totals: dict[tuple[str, str], float] = {}
-    for r in read_tsv(path):
+    for r in (r for r in read_tsv(path) if r["median_s"] != "failed"):
         key = (r["threads"], r["omp_wait_policy"])
         totals[key] = totals.get(key, 0.0) + float(r["median_s"])
     threads, policy = min(totals, key=totals.__getitem__)
@@ -151,13 +152,18 @@ def main(argv: list[str] | None = None) -> int:
         for precision in args.precisions.split(","):
             for threads, policy in envs:
                 env = grid_env(threads, policy) if args.grid else {}
-                row = run_child(child_argv(h, w, b, precision, args), env)
-                rows.append([row[c] for c in COLUMNS])
+                try:
+                    row = run_child(child_argv(h, w, b, precision, args), env)
+                except RuntimeError as err:  # e.g. out of memory: keep the other rows
+                    print(err, file=sys.stderr, flush=True)
+                    row = {"height": h, "width": w, "batch": b, "precision": precision, "median_s": "failed",
+                           "threads": threads or "", "omp_wait_policy": policy or "default"}
+                rows.append([row.get(c, "") for c in COLUMNS])
                 print(row, flush=True)
     write_tsv("train_threads" if args.grid else "train_step", COLUMNS, rows,
               [f"median of {args.steps} steps after 1 FLOP-counted warm-up; one process per row; "
                "reference = Manydepth networks' forward+backward alone, batch 8, project 2-core CPU"])
-    return 0
+    return 1 if any(r[COLUMNS.index("median_s")] == "failed" for r in rows) else 0
 
 
 if __name__ == "__main__":

@@ -114,23 +114,23 @@ def _images(paths: list[Path]) -> int:
 
 
 def test_sigkill_during_generate_leaves_no_output_and_rerun_succeeds(tmp_path):
-    # a world big enough (~3 s to render) that the kill lands mid-write
-    params = write_params(tmp_path / "params.yaml", "world.presets.nuscenes.scenes=8",
-                          "world.presets.nuscenes.frames_per_scene=16")
+    # a world big enough (~2 s to render) that the kill lands mid-write
+    params = write_params(tmp_path / "params.yaml", "world.presets.nuscenes.scenes=6",
+                          "world.presets.nuscenes.frames_per_scene=12")
     out = tmp_path / "raw" / "nuscenes"
     cmd = [sys.executable, "-m", "syn2real.cli", "generate", "--dataset", "nuscenes", "--out", str(out),
            "--params", str(params)]
     env = {**os.environ, "OMP_NUM_THREADS": "1", "SYN2REAL_NO_STAGE_LOG": "1"}
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
-    while _images(temps(out.parent)) < 6 and proc.poll() is None and time.monotonic() < deadline:
+    while _images(temps(out.parent)) < 3 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "generate finished before it could be killed"
     assert not out.exists()
     left = temps(out.parent)
-    assert left and _images(left) >= 6  # the half-written render stayed in its temp
+    assert left and _images(left) >= 3  # the half-written render stayed in its temp
     assert [p for p in out.parent.iterdir() if p not in left] == []
     assert main(cmd[3:]) == 0  # the same command again, in-process
     assert (out / "frames.csv").is_file() and (out / "SOURCE.json").is_file()

@@ -404,7 +404,7 @@ def test_pair_cannot_write_leaves_no_paired_folder(world, tmp_path, capsys, monk
 # Messages that are not one paragraph yet: they need the CLI to flatten them (see docs/troubleshooting.md).
 
 
-@pytest.mark.xfail(reason="cli prints PyYAML's multi-line error as is", strict=False)
+
 def test_params_file_with_a_syntax_error_is_one_paragraph(world, tmp_path, capsys):
     params = tmp_path / "params.yaml"
     params.write_text((REPO / "params.yaml").read_text().replace("seed: 0", "seed: [0", 1))
@@ -413,7 +413,7 @@ def test_params_file_with_a_syntax_error_is_one_paragraph(world, tmp_path, capsy
     assert str(params) in msg and "line" in msg
 
 
-@pytest.mark.xfail(reason="a DataLoader worker wraps the DataError with its traceback", strict=False)
+
 def test_bad_image_read_in_a_loader_worker_is_one_paragraph(world, tmp_path, capsys):
     raw, index, val = broken_copy(world, tmp_path)
     victim = raw / val["image"].iloc[2]

@@ -90,5 +90,5 @@ def test_params_use_keeps_comments_and_rejects_bad_profiles(tmp_path, repo_root)
     assert params_tool.main(["use", str(repo_root / "params/tiny.yaml"), "--set", "train_ra.beta=2",
                              "--params", str(params)]) == 0
     merged = load_params(params)
-    assert merged["train_ra"].beta == 2.0 and merged["data"].height == 32
+    assert merged["train_ra"].beta == 2.0 and merged["data"].height == 64
     assert "# C = exp(-beta" in params.read_text()

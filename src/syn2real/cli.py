@@ -58,11 +58,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = int(module.main(rest) or 0)
     except UserError as err:
-        print(f"syn2real {name}: error: {err}", file=sys.stderr)
+        print(f"syn2real {name}: error: {one_paragraph(err)}", file=sys.stderr)
         code = 1
     if name in PIPELINE_STAGES:
         log_stage_time(name, rest, time.perf_counter() - start, code)
     return code
+
+
+def one_paragraph(err: BaseException) -> str:
+    """The error as one paragraph (torch re-raises DataLoader worker errors with the worker's traceback)."""
+    text = str(err)
+    if "Original Traceback" in text:
+        text = text.rstrip().splitlines()[-1].split(": ", 1)[-1]
+    return " ".join(text.split())
 
 
 PIPELINE_STAGES = frozenset(COMMANDS) - {"predict", "params", "doctor"}

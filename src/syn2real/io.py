@@ -87,6 +87,8 @@ def remove_stale_temps(target: str | Path) -> list[Path]:
     Temps of a live process (another writer of the same target) are left alone. Returns the removed paths.
     """
     target = Path(target)
+    if any(part.startswith(".tmp-") for part in target.parent.parts):
+        return []  # inside another writer's temp folder, which goes as a whole (and listing it costs time)
     pattern = re.compile(rf"\.tmp-{re.escape(target.name)}-(\d+)-[a-z0-9_]+(-old)?")
     removed = []
     for sibling in target.parent.glob(".tmp-*"):

@@ -61,6 +61,7 @@ rule pair:
         tracked=tracked("pair"),
     log:
         "logs/pair/{dataset}.log",
+    threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
     wildcard_constraints:
         dataset=one_of(RUNS["train_datasets"]),
     shell:

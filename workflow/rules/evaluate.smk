@@ -24,6 +24,7 @@ rule evaluate:
         split=lambda wc: EVALS[f"{wc.test}-{wc.models}-{wc.run}-{wc.frames}"]["split"],
     log:
         "logs/evaluate/{test}-{models}-{run}-{frames}.log",
+    threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
     wildcard_constraints:
         test=one_of(RUNS["datasets"]),
         models=one_of(RUNS["train_datasets"]),
@@ -46,5 +47,6 @@ rule tables:
         tracked=tracked("tables"),
     log:
         "logs/tables.log",
+    threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
     shell:
         "syn2real tables --metrics reports/metrics --out {output.tables} --figures reports/figures 2>&1 | tee {log}"

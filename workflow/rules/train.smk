@@ -69,6 +69,7 @@ rule prior:
         tracked=tracked("prior"),
     log:
         "logs/prior/{dataset}.log",
+    threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
     wildcard_constraints:
         dataset=one_of(RUNS["train_datasets"]),
     shell:
@@ -121,6 +122,7 @@ rule figures:
         tracked=tracked("figures"),
     log:
         "logs/figures/{dataset}.log",
+    threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
     wildcard_constraints:
         dataset=one_of(RUNS["train_datasets"]),
     shell:

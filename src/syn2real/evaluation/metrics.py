@@ -68,7 +68,7 @@ def compute_depth_metrics(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, flo
     if gt.shape != pred.shape or gt.dim() != 1 or gt.numel() == 0:
         raise ValueError(f"gt and pred must be equal, non-empty 1-D tensors; got {tuple(gt.shape)} and "
                          f"{tuple(pred.shape)}")
-    out = masked_depth_metrics(gt[None], pred[None], torch.ones(1, gt.numel(), dtype=torch.bool))
+    out = masked_depth_metrics(gt[None], pred[None], torch.ones(1, gt.numel(), dtype=torch.bool, device=gt.device))
     return {k: v.item() for k, v in out.items()}
 
 

@@ -15,6 +15,8 @@ import numpy as np
 import pandas as pd
 import torch
 
+from syn2real.train.distributed import DistInfo, default_device
+
 from syn2real.config import load_params
 from syn2real.errors import DataError, UserError
 from syn2real.evaluation.aggregate import aggregate_rows, condition_groups, format_table
@@ -31,7 +33,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--out", required=True, help="metrics JSON path (the .tsv and .samples.npz go beside it)")
     ap.add_argument("--index", default=None, help="index folder (default: data/index/<test>)")
     ap.add_argument("--params", default="params.yaml")
-    ap.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    ap.add_argument("--device", default=None, help="torch device, e.g. cpu or cuda (default: cuda if present)")
     return ap.parse_args(argv)
 
 
@@ -123,7 +125,7 @@ def main(argv: list[str]) -> int:
 
     from syn2real.evaluation.loading import load_model, make_loader, network_size  # heavy imports only when needed
 
-    device = torch.device(args.device)
+    device = (torch.device(args.device) if args.device else default_device(DistInfo()))
     model = load_model(args.weights, params, device, channels_last=ev.channels_last)
     loader = make_loader(index_rows, root, args.frames, network_size(model, params), ev.batch_size,
                          ev.num_workers)

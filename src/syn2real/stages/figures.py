@@ -13,6 +13,8 @@ from typing import Any
 
 import torch
 
+from syn2real.train.distributed import DistInfo, default_device
+
 from syn2real.config import DATASETS, load_params
 from syn2real.errors import DataError, UserError
 from syn2real.io import write_json
@@ -31,7 +33,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--gap", required=True, type=Path, help="gap JSON, reports/metrics/<ds>/gap.json")
     ap.add_argument("--rows", type=int, default=3, help="oracle frames shown / consistency rows per condition")
     ap.add_argument("--params", default="params.yaml")
-    ap.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    ap.add_argument("--device", default=None, help="torch device, e.g. cpu or cuda (default: cuda if present)")
     return ap.parse_args(argv)
 
 
@@ -97,12 +99,19 @@ def main(argv: list[str]) -> int:
     from syn2real.evaluation.loading import load_model
     from syn2real.report import analysis
 
-    device = torch.device(args.device)
+    device = (torch.device(args.device) if args.device else default_device(DistInfo()))
     day, sa = (load_model(p, params, device) for p in (args.day, args.sa))
-    frames, preds, gap = gap_stage(args, params, sa, device)
-    gap_json = {"frames": "single", "sa": str(args.sa), "translator": params["pair"].translator, **gap}
-    analysis.draw_synthetic_vs_real(frames, preds, gap, args.out_dir / "synthetic_vs_real.png", args.rows,
-                                    args.sa.name)
+    if params["data"].source == "real":  # real data has no paired oracle: no gap, but the C maps still apply
+        from syn2real.stages.world_figure import draw_placeholder
+
+        gap = {}
+        gap_json = {"available": False, "reason": "data.source is real: no paired oracle to measure the gap on"}
+        draw_placeholder(args.out_dir / "synthetic_vs_real.png", gap_json["reason"])
+    else:
+        frames, preds, gap = gap_stage(args, params, sa, device)
+        gap_json = {"frames": "single", "sa": str(args.sa), "translator": params["pair"].translator, **gap}
+        analysis.draw_synthetic_vs_real(frames, preds, gap, args.out_dir / "synthetic_vs_real.png", args.rows,
+                                        args.sa.name)
     panels = consistency_rows(args, params, day, sa, device)
     ra = params["train_ra"]
     analysis.draw_consistency_maps(panels, args.out_dir / "consistency_maps.png", ra.beta, ra.denominator)

@@ -17,6 +17,8 @@ import cv2
 import numpy as np
 import torch
 
+from syn2real.train.distributed import DistInfo, default_device
+
 from syn2real.errors import UserError
 from syn2real.evaluation.inference import predict_depth
 from syn2real.evaluation.metrics import upsample_to
@@ -33,7 +35,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--hfov-deg", type=float, default=70.0,
                     help="horizontal field of view of your camera (square pixels, centred principal point)")
     ap.add_argument("--params", default="params.yaml", help="params file (model section, network size)")
-    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--device", default=None, help="torch device (default: cuda if present, else cpu)")
     return ap.parse_args(argv)
 
 
@@ -91,7 +93,7 @@ def main(argv: list[str]) -> int:
         raise UserError(f"'{args.prev}' is {prev.shape[1]}x{prev.shape[0]} but '{args.image}' is "
                         f"{image.shape[1]}x{image.shape[0]}; both frames must come from the same camera.")
     params = load_params(args.params)
-    model = load_model(args.weights, params, torch.device(args.device))
+    model = load_model(args.weights, params, (torch.device(args.device) if args.device else default_device(DistInfo())))
     depth = predict_file(model, image, prev, network_size(model, params), args.hfov_deg, args.mono)
     out, stem = Path(args.out_dir), Path(args.image).stem
     buf = io.BytesIO()

@@ -105,8 +105,9 @@ def main(argv: list[str]) -> int:
     params = load_params(args.params)
     from syn2real.data.dataset import DepthDataset, load_index
     from syn2real.train import setup
+    from syn2real.train.distributed import DistInfo, default_device
 
-    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    device = default_device(DistInfo())
     table, root = load_index(Path(args.index), "train")
     models = {"day": setup.load_frozen(Path(args.day), params, device),
               "SA": setup.load_frozen(Path(args.sa), params, device)}
