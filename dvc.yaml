@@ -256,6 +256,46 @@ stages:
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.tsv
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.samples.npz
 
+  baselines:
+    foreach: ${dag.baselines}
+    do:
+      cmd:
+        - >-
+          syn2real evaluate --test ${key} --split ${item} --baseline constant --frames single
+          --out reports/metrics/${key}/${key}-constant-single.json
+        - >-
+          syn2real evaluate --test ${key} --split ${item} --baseline untrained --frames multi
+          --out reports/metrics/${key}/${key}-untrained-multi.json
+      deps:
+        - data/raw/${key}
+        - data/index/${key}
+        - src/syn2real/evaluation
+        - src/syn2real/models
+        - src/syn2real/stages/evaluate.py
+      params:
+        - evaluate.min_depth
+        - evaluate.caps.${key}
+        - evaluate.clamp_max
+        - evaluate.protocols.${key}
+        - evaluate.batch_size
+        - evaluate.precision
+        - evaluate.channels_last
+        - evaluate.figure_samples
+        - data.height
+        - data.width
+        - model
+        - train.seed
+      metrics:
+        - reports/metrics/${key}/${key}-constant-single.json:
+            cache: false
+        - reports/metrics/${key}/${key}-untrained-multi.json:
+            cache: false
+      outs:
+        - reports/metrics/${key}/${key}-constant-single.tsv
+        - reports/metrics/${key}/${key}-constant-single.samples.npz
+        - reports/metrics/${key}/${key}-untrained-multi.tsv
+        - reports/metrics/${key}/${key}-untrained-multi.samples.npz
+
   tables:
     cmd: syn2real tables --metrics reports/metrics --out reports/tables --figures reports/figures
     deps:

@@ -25,6 +25,9 @@ dag:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
     nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan}
     robotcar-ra-full: {dataset: robotcar, variant: ra-full}
+  # Reference predictors evaluated per dataset on this split (stage baselines): a constant depth (the train
+  # split's median GT) and the untrained network, so "it learned" is a measured statement.
+  baselines: {nuscenes: val, robotcar: test}
   # Evaluations: <test>-<models>-<run>-<frames>; frames = single (both inputs the same frame) | multi (-1, 0)
   # | mono (the mono teacher network). Test sets: nuscenes val, robotcar test, drivingstereo test (zero-shot).
   evals:

@@ -6,6 +6,7 @@
 dag:
   train_datasets: [nuscenes]                  # only nuScenes is trained in this profile
   datasets: [nuscenes, drivingstereo]         # nuScenes (train + val) and DrivingStereo (zero-shot test)
+  baselines: {nuscenes: val}                  # constant and untrained reference predictors on nuScenes val
   sa_runs:                                    # the paper's nuScenes SA variants (Table 4 ablation)
     nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld}
     nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat}

@@ -5,6 +5,7 @@
 dag:
   train_datasets: [robotcar]                  # only RobotCar is trained in this profile
   datasets: [robotcar]                        # day (2014-12-09) and night (2014-12-16) traversals
+  baselines: {robotcar: test}                 # constant and untrained reference predictors on the test split
   sa_runs:                                    # the paper's RobotCar SA variants
     robotcar-sa-ld: {dataset: robotcar, variant: sa-ld}
     robotcar-sa-cv: {dataset: robotcar, variant: sa-cv}

@@ -1,6 +1,6 @@
 # Tiny profile: every stage of the whole DAG in seconds, for tests and smoke runs.
 #   syn2real params use params/tiny.yaml
-# Merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+# Merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals, baselines) are replaced whole.
 dag:
   train_datasets: [nuscenes]
   datasets: [nuscenes, drivingstereo]
@@ -8,6 +8,7 @@ dag:
     nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}
   ra_runs:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
+  baselines: {nuscenes: val}
   evals:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
     nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}

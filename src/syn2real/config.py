@@ -62,6 +62,7 @@ class DagParams:
     sa_runs: dict[str, RunSpec]
     ra_runs: dict[str, RunSpec]
     evals: dict[str, EvalSpec]
+    baselines: dict[str, str]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -333,7 +334,7 @@ def parse_dataclass(cls: type, raw: Any, key: str) -> Any:
 
 
 # Run tables a profile replaces whole: merging them key by key could only ever add runs, never drop one.
-REPLACED_WHOLE = frozenset({"dag.sa_runs", "dag.ra_runs", "dag.evals"})
+REPLACED_WHOLE = frozenset({"dag.sa_runs", "dag.ra_runs", "dag.evals", "dag.baselines"})
 
 
 def merges_recursively(path: str, new: Any, old: Any) -> bool:
@@ -379,6 +380,10 @@ def _cross_checks(p: Mapping[str, Any]) -> None:
         if run.variant not in table:
             raise ParamsError(f"params key 'dag.*_runs.{name}.variant' = {run.variant!r} is not a defined "
                               f"variant; choose one of {sorted(table)}.")
+    for ds, split in p["dag"].baselines.items():
+        if ds not in p["dag"].datasets or split not in ("train", "val", "test"):
+            raise ParamsError(f"params key 'dag.baselines.{ds}' = {split!r}: the dataset must be in dag.datasets "
+                              f"and the split one of train | val | test.")
     trained = {"day"} | {r.variant for r in {**p["dag"].sa_runs, **p["dag"].ra_runs}.values()}
     for name, ev in p["dag"].evals.items():
         if ev.run not in trained:

@@ -16,10 +16,10 @@ from pathlib import Path
 # How a Snakemake job's wildcards spell DVC's foreach key, per rule.
 _KEY_WILDCARDS = {
     "generate": ("dataset",), "split": ("dataset",), "pair": ("dataset",), "train_day": ("dataset",),
-    "prior": ("dataset",), "figures": ("dataset",), "train_sa": ("dataset", "variant"), "train_ra": ("dataset", "variant"),
+    "prior": ("dataset",), "figures": ("dataset",), "baselines": ("dataset",), "train_sa": ("dataset", "variant"), "train_ra": ("dataset", "variant"),
     "evaluate": ("test", "models", "run", "frames"),
 }
-_LOG_SUFFIX = re.compile(r"\s*2>&1\s*\|\s*tee\s+\S+\s*$")
+_LOG_SUFFIX = re.compile(r"\s*2>&1\s*\|\s*tee\s+(-a\s+)?\S+\s*(?=&&|$)")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,8 +30,11 @@ class Stage:
     params: frozenset[str]
 
 
-def _norm_cmd(cmd: str) -> str:
-    return " ".join(_LOG_SUFFIX.sub("", cmd).split())
+def _norm_cmd(cmd: str | list[str]) -> str:
+    """One command string: DVC's list form joined with '&&', Snakemake's `| tee <log>` suffixes removed."""
+    if isinstance(cmd, (list, tuple)):
+        cmd = " && ".join(cmd)
+    return " ".join(_LOG_SUFFIX.sub(" ", cmd).split())
 
 
 def _norm_path(path: str) -> str:

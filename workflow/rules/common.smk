@@ -27,6 +27,10 @@ TRACKED = {
     "figures": ["pair", "data.height", "data.width", "model", "evaluate.min_depth", "evaluate.caps.{dataset}",
                 "evaluate.clamp_max", "evaluate.protocols.{dataset}", "evaluate.precision", "train_ra.beta",
                 "train_ra.denominator", "train_ra.init_from"],
+    "baselines": ["evaluate.min_depth", "evaluate.caps.{dataset}", "evaluate.clamp_max",
+                  "evaluate.protocols.{dataset}", "evaluate.batch_size", "evaluate.precision",
+                  "evaluate.channels_last", "evaluate.figure_samples", "data.height", "data.width", "model",
+                  "train.seed"],
     "tables": ["tables", "dag"],
 }
 

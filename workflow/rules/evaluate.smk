@@ -34,11 +34,45 @@ rule evaluate:
         " --frames {wildcards.frames} --out {output.metrics} 2>&1 | tee {log}"
 
 
+def baseline_outputs(dataset):
+    stems = [f"reports/metrics/{dataset}/{dataset}-{b}" for b in ("constant-single", "untrained-multi")]
+    return [stem + ext for stem in stems for ext in (".json", ".tsv", ".samples.npz")]
+
+
+rule baselines:
+    message: "Reference predictors (constant, untrained) on {wildcards.dataset}"
+    input:
+        raw="data/raw/{dataset}",
+        index="data/index/{dataset}",
+        code=["src/syn2real/evaluation", "src/syn2real/models", "src/syn2real/stages/evaluate.py"],
+    output:
+        constant="reports/metrics/{dataset}/{dataset}-constant-single.json",
+        constant_tsv="reports/metrics/{dataset}/{dataset}-constant-single.tsv",
+        constant_npz="reports/metrics/{dataset}/{dataset}-constant-single.samples.npz",
+        untrained="reports/metrics/{dataset}/{dataset}-untrained-multi.json",
+        untrained_tsv="reports/metrics/{dataset}/{dataset}-untrained-multi.tsv",
+        untrained_npz="reports/metrics/{dataset}/{dataset}-untrained-multi.samples.npz",
+    params:
+        tracked=tracked("baselines"),
+        split=lambda wc: RUNS["baselines"][wc.dataset],
+    log:
+        "logs/baselines/{dataset}.log",
+    threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
+    wildcard_constraints:
+        dataset=one_of(RUNS["baselines"]),
+    shell:
+        "syn2real evaluate --test {wildcards.dataset} --split {params.split} --baseline constant --frames single"
+        " --out {output.constant} 2>&1 | tee {log}"
+        " && syn2real evaluate --test {wildcards.dataset} --split {params.split} --baseline untrained"
+        " --frames multi --out {output.untrained} 2>&1 | tee -a {log}"
+
+
 rule tables:
     message: "The paper's tables from our metrics"
     input:
         metrics=[path for ev in EVALS.values() for path in eval_outputs(ev)],
         gaps=expand("reports/metrics/{dataset}/gap.json", dataset=RUNS["train_datasets"]),
+        baselines=[path for ds in RUNS["baselines"] for path in baseline_outputs(ds)],
         code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
     output:
         tables=directory("reports/tables"),

@@ -45,6 +45,8 @@ _NU = "nuscenes"
 
 TABLES: tuple[TableSpec, ...] = (
     TableSpec("table1", "1", "nuScenes-like val (day / night / rain)", _NU, ("day", "night", "rain"), (
+        RowSpec("Reference: constant depth (train-set median)", _NU, "constant", "single"),
+        RowSpec("Reference: untrained network, multi", _NU, "untrained", "multi"),
         RowSpec("Ours Monodepth2-style (mono teacher)", _NU, "day", "mono", "Monodepth2 [godard2019digging]"),
         RowSpec("Manydepth (day model), single", _NU, "day", "single"),
         RowSpec("Manydepth (day model), multi", _NU, "day", "multi", "Manydepth [manydepth]"),

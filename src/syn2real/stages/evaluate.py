@@ -28,7 +28,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="syn2real evaluate", description=__doc__)
     ap.add_argument("--test", required=True, help="test dataset: nuscenes | robotcar | drivingstereo")
     ap.add_argument("--split", required=True, choices=("val", "test"))
-    ap.add_argument("--weights", required=True, help="Manydepth-format weights folder")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--weights", help="Manydepth-format weights folder")
+    src.add_argument("--baseline", choices=("constant", "untrained"),
+                     help="reference predictors instead of a model: the train split's median GT depth "
+                          "everywhere, or the randomly initialised network (train.seed)")
     ap.add_argument("--frames", required=True, choices=FRAMES)
     ap.add_argument("--out", required=True, help="metrics JSON path (the .tsv and .samples.npz go beside it)")
     ap.add_argument("--index", default=None, help="index folder (default: data/index/<test>)")
@@ -115,6 +119,52 @@ def _protocol(params: dict, test: str) -> EvalProtocol:
                         clamp_max=ev.clamp_max)
 
 
+class ConstantDepth(torch.nn.Module):
+    """A predictor of one depth everywhere, with the methods the evaluator calls on a real model."""
+
+    def __init__(self, depth: float, height: int, width: int):
+        super().__init__()
+        self.depth_m, self.height, self.width = depth, height, width
+
+    def _out(self, image: torch.Tensor) -> dict:
+        return {("depth", 0): torch.full_like(image[:, :1], self.depth_m)}
+
+    def predict_pose(self, source: torch.Tensor, target: torch.Tensor):
+        return None, None, torch.eye(4, device=source.device).expand(len(source), 4, 4)
+
+    def forward_multi(self, image, lookup, T, K, inv_K, **_):
+        return self._out(image)
+
+    def forward_mono(self, image):
+        return self._out(image)
+
+
+def train_median_depth(index_dir: Path) -> float:
+    """Median of the valid ground-truth depths of the train split (what a constant predictor should say)."""
+    from syn2real.data.dataset import load_index, read_depth
+
+    rows, root = load_index(index_dir, "train")
+    values = []
+    for rel in rows["depth_gt"].dropna().iloc[:: max(1, len(rows) // 200)]:
+        depth = read_depth(Path(root) / rel) if not Path(rel).is_absolute() else read_depth(Path(rel))
+        values.append(depth[depth > 0])
+    if not values:
+        raise DataError(f"the train split of '{index_dir}' has no ground truth to take a median from.")
+    return float(np.median(np.concatenate(values)))
+
+
+def baseline_model(kind: str, params: dict, index_dir: Path, device: torch.device) -> torch.nn.Module:
+    data = params["data"]
+    if kind == "constant":
+        median = train_median_depth(index_dir)
+        print(f"constant predictor: train-split median depth {median:.2f} m")
+        return ConstantDepth(median, data.height, data.width).to(device)
+    from syn2real.models import build_model
+
+    torch.manual_seed(params["train"].seed)
+    return build_model(params["model"], data.height, data.width, with_mono=True).to(device).eval()
+
+
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
     params = load_params(args.params)
@@ -126,7 +176,8 @@ def main(argv: list[str]) -> int:
     from syn2real.evaluation.loading import load_model, make_loader, network_size  # heavy imports only when needed
 
     device = (torch.device(args.device) if args.device else default_device(DistInfo()))
-    model = load_model(args.weights, params, device, channels_last=ev.channels_last)
+    model = (load_model(args.weights, params, device, channels_last=ev.channels_last) if args.weights
+             else baseline_model(args.baseline, params, index_dir, device))
     loader = make_loader(index_rows, root, args.frames, network_size(model, params), ev.batch_size,
                          ev.num_workers)
     rows, samples = run_evaluation(model, loader, args.frames, protocol, device=device, precision=ev.precision,
@@ -141,6 +192,6 @@ def main(argv: list[str]) -> int:
     write_text(out.with_suffix(".tsv"), rows_to_tsv(rows, index_rows))
     save_samples(out.with_suffix(".samples.npz"), samples)
     write_json(out, metrics)  # last: the JSON is the DVC metric that marks the run as done
-    print(format_table(metrics, f"{args.weights} on {args.test}/{args.split} ({args.frames}-frame, "
+    print(format_table(metrics, f"{args.weights or args.baseline} on {args.test}/{args.split} ({args.frames}-frame, "
                                 f"{protocol.name} protocol)"))
     return 0
