@@ -26,6 +26,11 @@ def parse_assignment(text: str) -> dict[str, Any]:
         raise ParamsError(f"--set expects KEY=VALUE with a dotted key, got {text!r}.")
     key, raw = text.split("=", 1)
     value: Any = yaml.safe_load(raw) if raw else ""
+    if isinstance(value, str):
+        try:  # YAML 1.1 reads "5e-4" (no dot) as a string; on the command line it means a number
+            value = float(value) if any(c in value for c in "eE.") else int(value)
+        except ValueError:
+            pass
     for part in reversed(key.strip().split(".")):
         value = {part: value}
     return value

@@ -312,7 +312,8 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
     prepare_modules(objective, params)
     trainable = list(objective.trainable_parameters())
     distributed.broadcast_parameters(trainable, info)
-    optimizer = torch.optim.Adam(trainable, lr=lr)
+    # The fused kernel is ~4x faster than the per-tensor loop on CPU (reports/benchmarks) with the same maths.
+    optimizer = torch.optim.Adam(trainable, lr=lr, fused=all(p.is_floating_point() for p in trainable))
     run = _Run(objective, optimizer, torch.optim.lr_scheduler.StepLR(optimizer, params.step_size, params.gamma),
                torch.amp.GradScaler(objective.device.type, enabled=params.precision == "fp16"),
                _run_key(params, epochs, lr, config))
