@@ -34,19 +34,13 @@ dag:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
     nuscenes-nuscenes-day-single: {test: nuscenes, split: val, models: nuscenes, run: day, frames: single}
     nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
-    nuscenes-nuscenes-sa-ld-single: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: single}
     nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: multi}
-    nuscenes-nuscenes-sa-feat-single: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: single}
     nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: multi}
-    nuscenes-nuscenes-sa-cv-single: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: single}
     nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: multi}
-    nuscenes-nuscenes-ra-plain-single: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: single}
     nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: multi}
-    nuscenes-nuscenes-ra-cr-single: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: single}
     nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: multi}
     nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
     nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: multi}
-    nuscenes-nuscenes-ra-gan-single: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: single}
     nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: multi}
     robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono}
     robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single}
@@ -166,13 +160,21 @@ train:
 
 # Stage `train_day`: Manydepth with its mono teacher, self-supervised on daytime video.
 train_day:
-  epochs: 8                    # passes over the daytime training samples
+  epochs: 10                   # passes over the daytime training samples
   lr: 2.0e-4                   # overrides train.lr for the day model (md4all: 2e-4)
   ssim_weight: 0.85            # photometric = 0.85 SSIM + 0.15 L1
   smoothness_weight: 1.0e-3    # edge-aware smoothness on mean-normalised disparity
+  # Poses that warp the source frames: predicted (Manydepth: the pose net, scaled by the velocity loss) |
+  # ground_truth (the index's ego-motion; the pose net then learns from an L1 loss to it, pose_gt_weight).
+  # Embedded default ground_truth: from random weights in a few hundred steps, the pose net's x0.01 output
+  # learns metric translation too slowly for the photometric loss to teach depth (measured: depth collapses
+  # to the far end). params/nuscenes.yaml and params/robotcar.yaml use predicted, as the paper.
+  warp_pose: ground_truth
+  pose_gt_weight: 1.0          # weight of | T_pred - T_gt |_1 (translation m, rotation entries) when warping with GT
+  init_depth: 10.0             # disparity heads start at this depth (m); null = Manydepth's sigmoid(0) ~ 0.2 m
   velocity_weight: 0.02        # md4all velocity loss | |t_pred| - |t_gt| |
   consistency: true            # Manydepth consistency loss against the mono teacher
-  freeze_teacher_epoch: 6      # implemented: from this epoch the mono teacher and pose net are frozen (eval, no grad)
+  freeze_teacher_epoch: 8      # implemented: from this epoch the mono teacher and pose net are frozen (eval, no grad)
   static_camera_p: 0.25        # Manydepth static-camera augmentation (lookup := current frame)
   zero_pose_p: 0.25            # Manydepth zero-pose augmentation (cost volume skipped)
 
@@ -185,7 +187,7 @@ prior:
 
 # Stage `train_sa`: Synthetic Adaptation L_syn = w_d L_d + w_cv L_cv + w_T L_T (+ w_feat L_feat ablation).
 train_sa:
-  epochs: 4                    # passes over the daytime training samples (each with its mix draw)
+  epochs: 2                    # passes over the daytime training samples (each with its mix draw)
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
   cv_edge_mask: fixed          # fixed | official (the authors' H/W-swapped edge mask; see official-implementation.md)
   static_camera_p: 0.25        # student-only Manydepth static-camera augmentation (authors' SA/RA: 0.25)
@@ -197,7 +199,7 @@ train_sa:
 
 # Stage `train_ra`: Real Adaptation L_real = w_cd L_cd + w_kl L_KL + w_cv L_cv + w_T L_T.
 train_ra:
-  epochs: 3                    # passes over the real training samples of all conditions
+  epochs: 1                    # passes over the real training samples of all conditions
   init_from: sa-cv             # SA variant that initialises the student and serves as frozen Phi_syn
   beta: 1.0                    # C = exp(-beta |D_syn - D_day| / D_syn)
   epsilon: 1.0                 # W = C + epsilon

@@ -35,6 +35,8 @@ train:
   gamma: 0.5
   num_workers: 8               # PNG decoding + crop + LANCZOS resize of 1280x960 frames
 train_day:
+  warp_pose: predicted            # Manydepth: the pose net warps; the velocity loss gives metric scale
+  init_depth: null                # Manydepth initialisation (ImageNet encoder, long schedule)
   epochs: 20                   # paper / md4all: 20 epochs
   lr: 1.0e-4                   # paper: 1e-4 for every stage (md4all's own baseline used 2e-4)
   freeze_teacher_epoch: 15     # Manydepth's default for a 20-epoch schedule

@@ -159,6 +159,9 @@ class TrainParams:
 @dataclasses.dataclass(frozen=True)
 class TrainDayParams:
     consistency: bool
+    warp_pose: Literal["predicted", "ground_truth"]
+    pose_gt_weight: float = spec(ge=0)
+    init_depth: float | None = spec(gt=0)
     epochs: int = spec(ge=1)
     lr: float = spec(gt=0)
     ssim_weight: float = spec(ge=0, le=1)

@@ -275,5 +275,6 @@ class DepthDataset(Dataset):
                 item[("relative_pose", f)] = torch.from_numpy(parse_matrix(row[POSE_COLUMN[f]])).float()
         depth = self._depth(row)
         item["depth_gt"] = depth.flip(-1) if flip else depth
+        item["flipped"] = flip
         item.update(self._intrinsics(row, flip))
         return item

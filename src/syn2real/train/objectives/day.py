@@ -30,7 +30,37 @@ from syn2real.train.objectives.base import ModuleObjective
 
 TEACHER_PARTS = ("mono_encoder", "mono_depth", "pose_encoder", "pose")
 PARTS = ("encoder", "depth") + TEACHER_PARTS
-TERMS = ("photo_multi", "photo_mono", "smooth_multi", "smooth_mono", "consistency", "velocity")
+TERMS = ("photo_multi", "photo_mono", "smooth_multi", "smooth_mono", "consistency", "velocity", "pose_gt")
+MIRROR_X = torch.diag(torch.tensor([-1.0, 1.0, 1.0, 1.0]))
+
+
+def ground_truth_poses(batch: dict) -> dict[int, Tensor]:
+    """The index's relative poses (frame 0 -> f), mirrored for horizontally flipped samples (F T F)."""
+    out = {}
+    for f in (-1, 1):
+        T = batch[("relative_pose", f)].float()
+        flipped = batch.get("flipped")
+        if flipped is not None:
+            F_ = MIRROR_X.to(T)
+            mirrored = F_ @ T @ F_
+            T = torch.where(torch.as_tensor(flipped, device=T.device).view(-1, 1, 1), mirrored, T)
+        out[f] = T
+    return out
+
+
+def init_disparity_bias(decoder: torch.nn.Module, depth: float, min_depth: float, max_depth: float) -> None:
+    """Set the bias of every disparity head so a zero feature map predicts `depth` metres.
+
+    Manydepth's heads start at sigmoid(0), i.e. ~0.2 m with the 0.1-80 m range: far below the fixed 3.5-80 m
+    matching bins, so the matching mask rejects every pixel until the mono net has learned metres. Starting
+    inside the bin range lets the cost volume take part from the first steps of a short from-scratch run.
+    """
+    s = (1.0 / depth - 1.0 / max_depth) / (1.0 / min_depth - 1.0 / max_depth)
+    logit = float(torch.logit(torch.tensor(s, dtype=torch.float64)))
+    for name, module in decoder.named_modules():
+        if isinstance(module, torch.nn.Conv2d) and module.out_channels == 1 and module.bias is not None:
+            with torch.no_grad():
+                module.bias.fill_(logit)
 
 
 class DayObjective(ModuleObjective):
@@ -44,6 +74,9 @@ class DayObjective(ModuleObjective):
         self.trainable = {name: getattr(model, name) for name in PARTS}
         self.frozen = {}
         self.teacher_frozen = False
+        if p.init_depth is not None:
+            for decoder in (model.depth, model.mono_depth):
+                init_disparity_bias(decoder, p.init_depth, min_depth, max_depth)
 
     def on_epoch_start(self, epoch: int) -> None:
         self.teacher_frozen = epoch >= self.p.freeze_teacher_epoch
@@ -137,8 +170,13 @@ class DayObjective(ModuleObjective):
         t_gt = torch.cat([batch[("relative_pose", f)][:, :3, 3].float() for f in (-1, 1)])
         return self.p.velocity_weight * velocity.velocity_loss(t_pred, t_gt)
 
+    def _pose_supervision(self, predicted: dict[int, Tensor], truth: dict[int, Tensor]) -> Tensor:
+        """L1 between predicted and ground-truth relative poses (translation in m, rotation matrix entries)."""
+        return sum(((predicted[f][:, :3, :] - truth[f][:, :3, :]).abs().mean()) for f in (-1, 1)) / 2
+
     def step(self, batch: dict) -> dict[str, Tensor]:
-        poses = self._poses(batch)
+        predicted = self._poses(batch)
+        poses = ground_truth_poses(batch) if self.p.warp_pose == "ground_truth" else predicted
         lookup, T_match, zero, augmented = self._matching_inputs(batch, poses[-1])
         cur = batch[("color_aug", 0, 0)]
         multi = self.model.forward_multi(cur, lookup, T_match, batch[("K", 0)], batch[("inv_K", 0)],
@@ -149,11 +187,14 @@ class DayObjective(ModuleObjective):
         identity = self._identity_errors(batch)
         terms = self._multi_terms(batch, multi, mono_depths, poses, identity, augmented)
         zero_t = identity.new_zeros(())
+        terms["pose_gt"] = zero_t
         if self.teacher_frozen:
             terms.update(photo_mono=zero_t, smooth_mono=zero_t, velocity=zero_t)
         else:
             terms.update(self._mono_terms(batch, mono, mono_depths, poses, identity))
-            terms["velocity"] = self._velocity(batch, poses)
+            terms["velocity"] = self._velocity(batch, predicted)
+            if self.p.warp_pose == "ground_truth":
+                terms["pose_gt"] = self.p.pose_gt_weight * self._pose_supervision(predicted, poses)
         terms = {name: terms[name] for name in TERMS}
         terms["loss"] = torch.stack(list(terms.values())).sum()
         return terms
