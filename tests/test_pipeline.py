@@ -53,7 +53,7 @@ def runs(tmp_path_factory):
     dvc_root = tiny_copy(tmp_path_factory.mktemp("dvc"))
     smk_root = tiny_copy(tmp_path_factory.mktemp("smk"))
     dvc_log = run(["dvc", "repro"], dvc_root)
-    smk_log = run(["snakemake", "--cores", "2", "tables", "world_figure"], smk_root)
+    smk_log = run(["snakemake", "--cores", "2"], smk_root)  # the default target `all`: every output
     return dvc_root, smk_root, dvc_log, smk_log
 
 
@@ -68,8 +68,9 @@ def test_both_runners_produce_identical_outputs(runs):
 
 def test_every_stage_ran_and_wrote_metrics(runs):
     dvc_root, _, dvc_log, _ = runs
-    metrics = sorted((dvc_root / "reports/metrics").rglob("*.json"))
-    assert len(metrics) == 4
+    metrics = sorted(p for p in (dvc_root / "reports/metrics").rglob("*.json") if p.name != "gap.json")
+    assert len(metrics) == 6  # 4 dag.evals + the 2 reference predictors of dag.baselines
+    assert json.loads((dvc_root / "reports/metrics/nuscenes/gap.json").read_text())["night"]["count"] > 0
     for path in metrics:
         values = json.loads(path.read_text())
         assert values["all"]["count"] > 0 and values["all"]["abs_rel"] > 0
@@ -90,7 +91,7 @@ def stale_dvc_stages(root: Path) -> set[str]:
 
 
 def stale_snakemake_rules(root: Path) -> dict[str, int]:
-    log = run(["snakemake", "--cores", "2", "-n", "tables", "world_figure"], root)
+    log = run(["snakemake", "--cores", "2", "-n"], root)
     rows = re.findall(r"^(\w+)\s+(\d+)$", log, flags=re.M)
     return {rule: int(n) for rule, n in rows if rule != "total"}
 
@@ -99,9 +100,10 @@ def test_one_param_change_reruns_exactly_its_readers(runs):
     dvc_root, smk_root, _, _ = runs
     for root in (dvc_root, smk_root):
         run(["syn2real", "params", "use", "--set", "train_ra.beta=2.0"], root)
-    assert stale_dvc_stages(dvc_root) == {"train_ra@nuscenes-ra-full"}
-    assert stale_snakemake_rules(smk_root) == {"train_ra": 1, "evaluate": 2, "tables": 1}
+    # train_ra.beta is read by the RA training and by the consistency-map figure (C uses beta), nothing else.
+    assert stale_dvc_stages(dvc_root) == {"train_ra@nuscenes-ra-full", "figures@nuscenes"}
+    assert stale_snakemake_rules(smk_root) == {"train_ra": 1, "evaluate": 2, "figures": 1, "tables": 1}
     log = run(["dvc", "repro"], dvc_root)
     ran = set(re.findall(r"Running stage '([^']+)'", log))
-    assert ran == {"train_ra@nuscenes-ra-full", "evaluate@nuscenes-nuscenes-ra-full-single",
+    assert ran == {"train_ra@nuscenes-ra-full", "figures@nuscenes", "evaluate@nuscenes-nuscenes-ra-full-single",
                    "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"}

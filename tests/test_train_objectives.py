@@ -14,8 +14,9 @@ from syn2real.train.objectives.sa import SAObjective
 H, W = 64, 96
 MODEL = ModelParams(num_layers=18, pretrained_path=None, cost_volume_mode="dot", min_depth=0.1, max_depth=80.0,
                     num_depth_bins=8, min_depth_bin=3.5, max_depth_bin=80.0, hl_num_bins=4)
-DAY = TrainDayParams(consistency=True, epochs=1, lr=1e-4, ssim_weight=0.85, smoothness_weight=1e-3,
-                     velocity_weight=0.02, freeze_teacher_epoch=1, static_camera_p=0.25, zero_pose_p=0.25)
+DAY = TrainDayParams(consistency=True, warp_pose="predicted", pose_gt_weight=1.0, init_depth=None, epochs=1, lr=1e-4,
+                     ssim_weight=0.85, smoothness_weight=1e-3, velocity_weight=0.02, freeze_teacher_epoch=1,
+                     static_camera_p=0.25, zero_pose_p=0.25)
 RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", epochs=1, beta=1.0, epsilon=1.0,
                    kl_weight=0.01, gan_weight=0.01, static_camera_p=0.25, zero_pose_p=0.25, variants={})
 PRIOR = PriorParams(num_bins=10, min_depth=3.5, max_depth=80.0, softness=0.05)
@@ -55,7 +56,8 @@ def test_day_objective_terms_and_gradients():
     obj.train_mode()
     terms = obj.step(_batch())
     assert list(terms) == ["photo_multi", "photo_mono", "smooth_multi", "smooth_mono", "consistency", "velocity",
-                           "loss"]
+                           "pose_gt", "loss"]
+    assert float(terms["pose_gt"]) == 0  # predicted-pose warping: no pose supervision
     assert all(torch.isfinite(v) for v in terms.values())
     torch.testing.assert_close(terms["loss"], sum(v for k, v in terms.items() if k != "loss"))
     # velocity: | |t_pred| - 0.5 | with t_pred ~ 0 at init is close to 0.02 * 0.5
@@ -136,3 +138,43 @@ def test_ra_no_adverse_sample_means_no_prior_term():
                       dist_day=torch.full((10,), 0.1), num_scales=4, cv_edge_mask="fixed", static_camera_p=0.0,
                       zero_pose_p=0.0, height=H, width=W, lr=1e-3)
     assert float(obj.step(_batch(("day", "day")))["prior"]) == 0.0
+
+
+def test_day_ground_truth_warping_supervises_the_pose_net():
+    import dataclasses
+
+    p = dataclasses.replace(DAY, warp_pose="ground_truth", init_depth=10.0)
+    obj = DayObjective(_model(0, mono=True), p, num_scales=4, min_depth=0.1, max_depth=80.0, height=H, width=W)
+    obj.on_epoch_start(0)
+    obj.train_mode()
+    terms = obj.step(_batch())
+    assert float(terms["pose_gt"]) > 0 and torch.isfinite(terms["loss"])
+    terms["loss"].backward()
+    assert _grad_norm(obj.trainable["pose"]) > 0
+
+
+def test_disparity_bias_init_predicts_the_requested_depth():
+    from syn2real.geometry import disp_to_depth
+    from syn2real.train.objectives.day import init_disparity_bias
+
+    model = _model(0, mono=True)
+    init_disparity_bias(model.mono_depth, 10.0, 0.1, 80.0)
+    for s in range(4):
+        conv = model.mono_depth._conv("dispconv", s)
+        disp = torch.sigmoid(conv.conv.bias)  # a zero feature map gives sigmoid(bias)
+        torch.testing.assert_close(disp_to_depth(disp, 0.1, 80.0)[1], torch.tensor([10.0]), rtol=1e-5, atol=0)
+
+
+def test_ground_truth_poses_are_mirrored_for_flipped_samples():
+    from syn2real.train.objectives.day import ground_truth_poses
+
+    T = torch.eye(4)
+    T[:3, 3] = torch.tensor([0.3, 0.0, -1.0])  # right and forward
+    yaw = torch.tensor(0.1)
+    T[0, 0], T[0, 2], T[2, 0], T[2, 2] = yaw.cos(), yaw.sin(), -yaw.sin(), yaw.cos()
+    batch = {("relative_pose", -1): torch.stack([T, T]), ("relative_pose", 1): torch.stack([T, T]),
+             "flipped": torch.tensor([False, True])}
+    out = ground_truth_poses(batch)[-1]
+    torch.testing.assert_close(out[0], T)
+    assert out[1][0, 3] == -0.3 and out[1][2, 3] == -1.0          # lateral motion mirrored, forward kept
+    assert torch.isclose(out[1][0, 2], -T[0, 2]) and torch.isclose(out[1][2, 0], -T[2, 0])  # yaw mirrored
