@@ -93,7 +93,7 @@ def stale_dvc_stages(root: Path) -> set[str]:
 def stale_snakemake_rules(root: Path) -> dict[str, int]:
     log = run(["snakemake", "--cores", "2", "-n"], root)
     rows = re.findall(r"^(\w+)\s+(\d+)$", log, flags=re.M)
-    return {rule: int(n) for rule, n in rows if rule != "total"}
+    return {rule: int(n) for rule, n in rows if rule not in ("total", "all")}
 
 
 def test_one_param_change_reruns_exactly_its_readers(runs):
