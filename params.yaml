@@ -225,8 +225,8 @@ evaluate:
   protocols: {nuscenes: md4all, robotcar: md4all, drivingstereo: weatherdepth}
   batch_size: 16               # inference batch (no augmentation, no flip TTA)
   num_workers: 0               # DataLoader workers for evaluation
-  precision: fp32              # fp32 | bf16 autocast for the networks (metrics are always float64)
-  channels_last: false         # NHWC memory format for the networks (pairs well with bf16 on CPU)
+  precision: bf16              # fp32 | bf16 autocast for the networks (metrics are always float64); bf16 ~1.8x faster here
+  channels_last: true          # NHWC memory format for the networks (pairs well with bf16 on CPU)
   figure_samples: 2            # per condition: input, GT and prediction kept in <out>.samples.npz (Fig. 4)
 
 # Stage `tables`: the paper's tables from our metrics, with the published numbers beside them.
