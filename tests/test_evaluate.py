@@ -168,3 +168,25 @@ def test_stage_on_a_real_weights_folder_and_a_broken_one(tmp_path, fake_index, s
     torch.save(state, folder / "depth.pth")
     with pytest.raises(UserError, match="depth.pth"):
         evaluate_stage.main(argv)
+
+
+def test_constant_baseline_predicts_the_train_median_everywhere(tmp_path, fake_index):
+    """The constant reference: median of the train split's GT; with no train GT, the evaluated split's."""
+    from syn2real.data.dataset import load_index, read_depth
+
+    index, samples = fake_index
+    val_rows, root = load_index(index, "val")
+    expected = float(np.median(np.concatenate([d[d > 0] for d in (read_depth(Path(root) / p)
+                                                                     for p in val_rows["depth_gt"])])))
+    # an empty train split (no GT): the stand-in is the val split's median, and every prediction equals it
+    samples.iloc[:0].to_csv(index / "train.csv", index=False)
+    assert evaluate_stage.constant_depth(index, "val") == pytest.approx(expected)
+    samples.to_csv(index / "train.csv", index=False)
+    assert evaluate_stage.constant_depth(index, "val") == pytest.approx(expected)  # same rows => same median
+    out = tmp_path / "c" / "nuscenes-constant-single.json"
+    assert evaluate_stage.main(["--test", "nuscenes", "--split", "val", "--baseline", "constant", "--frames",
+                                "single", "--out", str(out), "--index", str(index), "--params", PARAMS]) == 0
+    with np.load(out.with_suffix(".samples.npz")) as npz:
+        assert np.allclose(npz["pred"], expected, rtol=1e-5)
+    metrics = json.loads(out.read_text())
+    assert 0 < metrics["all"]["abs_rel"] < 10 and metrics["all"]["count"] == len(samples)

@@ -139,26 +139,37 @@ class ConstantDepth(torch.nn.Module):
         return self._out(image)
 
 
-def train_median_depth(index_dir: Path) -> float:
-    """Median of the valid ground-truth depths of the train split (what a constant predictor should say)."""
+def median_gt_depth(index_dir: Path, split: str) -> float | None:
+    """Median of the valid ground-truth depths of one split (about 200 maps), None if it has no GT."""
     from syn2real.data.dataset import load_index, read_depth
 
-    rows, root = load_index(index_dir, "train")
-    values = []
-    for rel in rows["depth_gt"].dropna().iloc[:: max(1, len(rows) // 200)]:
-        depth = read_depth(Path(root) / rel) if not Path(rel).is_absolute() else read_depth(Path(rel))
-        values.append(depth[depth > 0])
-    if not values:
-        raise DataError(f"the train split of '{index_dir}' has no ground truth to take a median from.")
-    return float(np.median(np.concatenate(values)))
+    rows, root = load_index(index_dir, split, require_rows=False)
+    paths = [p for p in rows.get("depth_gt", pd.Series(dtype=str)).dropna() if str(p)]
+    values = [d[d > 0] for d in (read_depth(Path(root) / p) for p in paths[:: max(1, len(paths) // 200)])]
+    values = [v for v in values if v.size]
+    return float(np.median(np.concatenate(values))) if values else None
 
 
-def baseline_model(kind: str, params: dict, index_dir: Path, device: torch.device) -> torch.nn.Module:
+def constant_depth(index_dir: Path, split: str) -> float:
+    """The constant predictor's depth: the train split's median GT. Real datasets ship GT only for their
+    evaluation splits (nuScenes: val/test), so there the evaluated split's median stands in, and we say so."""
+    median = median_gt_depth(index_dir, "train")
+    if median is not None:
+        print(f"constant predictor: train-split median depth {median:.2f} m")
+        return median
+    median = median_gt_depth(index_dir, split)
+    if median is None:
+        raise DataError(f"neither the train nor the {split} split of '{index_dir}' has ground truth to take a "
+                        f"median from; check the depth_gt column of the index.")
+    print(f"constant predictor: the train split has no ground truth; using the {split} split's median depth "
+          f"{median:.2f} m (an oracle constant, an optimistic reference)")
+    return median
+
+
+def baseline_model(kind: str, params: dict, index_dir: Path, split: str, device: torch.device) -> torch.nn.Module:
     data = params["data"]
     if kind == "constant":
-        median = train_median_depth(index_dir)
-        print(f"constant predictor: train-split median depth {median:.2f} m")
-        return ConstantDepth(median, data.height, data.width).to(device)
+        return ConstantDepth(constant_depth(index_dir, split), data.height, data.width).to(device)
     from syn2real.models import build_model
 
     torch.manual_seed(params["train"].seed)
@@ -177,7 +188,7 @@ def main(argv: list[str]) -> int:
 
     device = (torch.device(args.device) if args.device else default_device(DistInfo()))
     model = (load_model(args.weights, params, device, channels_last=ev.channels_last) if args.weights
-             else baseline_model(args.baseline, params, index_dir, device))
+             else baseline_model(args.baseline, params, index_dir, args.split, device))
     loader = make_loader(index_rows, root, args.frames, network_size(model, params), ev.batch_size,
                          ev.num_workers)
     rows, samples = run_evaluation(model, loader, args.frames, protocol, device=device, precision=ev.precision,
