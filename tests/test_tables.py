@@ -103,6 +103,16 @@ def test_rank_ties_share_best():
     assert marks[("c", "night", "abs_rel")] == "second"
 
 
+def test_reference_rows_take_no_rank_mark():
+    from syn2real.report.tables import Block, Row
+
+    best, mid, worst = ({"night": {"abs_rel": Stat(x)}} for x in (0.05, 0.1, 0.2))
+    block = Block("x", (Row("Reference: constant", "1", "", best), Row("a", "1", "", mid), Row("b", "1", "", worst)))
+    marks = rank_marks(block, ("night",))
+    assert ("Reference: constant", "night", "abs_rel") not in marks
+    assert marks[("a", "night", "abs_rel")] == "best" and marks[("b", "night", "abs_rel")] == "second"
+
+
 def test_stage_writes_all_tables_and_figure(tmp_path):
     metrics = tmp_path / "metrics"
     rng = np.random.default_rng(0)

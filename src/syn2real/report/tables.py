@@ -106,13 +106,17 @@ def published_block(spec: TableSpec) -> Block:
     return Block(PUBLISHED_LABEL, tuple(rows))
 
 
+REFERENCE_PREFIX = "Reference:"  # rows that calibrate the scale of the numbers; they take no best/second mark
+
+
 def rank_marks(block: Block, conditions: Sequence[str]) -> dict[tuple[str, str, str], str]:
-    """``{(row label, condition, metric): "best" | "second"}`` within one block (ties share a mark)."""
+    """``{(row label, condition, metric): "best" | "second"}`` within one block (ties share a mark);
+    reference predictors (labels starting with `REFERENCE_PREFIX`) are not ranked."""
     marks: dict[tuple[str, str, str], str] = {}
     for cond in conditions:
         for metric in METRICS:
             scored = [(r.label, r.values[cond][metric].mean) for r in block.rows
-                      if r.values and metric in r.values.get(cond, {})]
+                      if r.values and metric in r.values.get(cond, {}) and not r.label.startswith(REFERENCE_PREFIX)]
             distinct = sorted({v for _, v in scored}, reverse=metric in HIGHER_IS_BETTER)
             for label, v in scored:
                 if v == distinct[0]:
