@@ -43,6 +43,14 @@ def copy_repo(dest: Path) -> Path:
         if src.is_file():
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / rel)
+    # A copy starts without results: the committed dvc.lock, metrics and curves of the default run would
+    # otherwise make stages look up to date (or leave extra metric files) in the tiny-profile runs.
+    for rel in ("dvc.lock", "reports/metrics", "reports/plots", "reports/benchmarks/stage_times.tsv"):
+        target = dest / rel
+        if target.is_dir():
+            shutil.rmtree(target)
+        elif target.exists():
+            target.unlink()
     env = {**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
            "GIT_COMMITTER_EMAIL": "t@t"}
     for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "copy"]):

@@ -107,3 +107,27 @@ def test_one_param_change_reruns_exactly_its_readers(runs):
     ran = set(re.findall(r"Running stage '([^']+)'", log))
     assert ran == {"train_ra@nuscenes-ra-full", "figures@nuscenes", "evaluate@nuscenes-nuscenes-ra-full-single",
                    "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"}
+
+
+def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
+    """The README's "Comparing runs" commands, on the tiny DAG: an experiment with one key changed, then the
+    diff commands; and the Snakemake way to change a key without editing params.yaml."""
+    dvc_root, smk_root, _, _ = runs
+    run(["git", "add", "-A"], dvc_root)
+    run(["git", "commit", "-qm", "baseline run"], dvc_root)
+    log = run(["dvc", "exp", "run", "-S", "train_ra.beta=3.0"], dvc_root)
+    assert "Running stage 'train_ra@nuscenes-ra-full'" in log and "Running stage 'train_day" not in log
+    shown = json.loads(run(["dvc", "exp", "show", "--json"], dvc_root))
+    assert "train_ra.beta" in json.dumps(shown) or '"beta": 3.0' in json.dumps(shown)
+    params_diff = json.loads(run(["dvc", "params", "diff", "--json"], dvc_root))
+    beta = params_diff["params.yaml"]["train_ra.beta"]
+    assert (beta["old"], beta["new"]) == (2.0, 3.0)
+    metrics_diff = json.loads(run(["dvc", "metrics", "diff", "--json"], dvc_root))
+    changed = {path for path in metrics_diff if "ra-full" in path}
+    assert changed, f"no ra-full metric changed: {sorted(metrics_diff)}"
+    plots = run(["dvc", "plots", "diff", "--json"], dvc_root)
+    assert "ra-full" in plots
+    # Snakemake: --config overrides one key over params.yaml; the plan reruns only the readers of that key
+    dry = run(["snakemake", "--cores", "2", "-n", "--config", "train_ra={beta: 5.0}"], smk_root)
+    rows = dict(re.findall(r"^(\w+)\s+(\d+)$", dry, flags=re.M))
+    assert rows.get("train_ra") == "1" and "train_day" not in rows and "train_sa" not in rows

@@ -49,20 +49,20 @@ def compared_files(root: Path) -> dict[str, bytes]:
     return files
 
 
-def test_same_params_and_seed_give_byte_identical_metrics(tmp_path, monkeypatch):
-    """The tiny profile's chain twice, in two fresh folders: once in this process, once in another process
-    with another hash seed (running at the same time, so both use the 2 cores)."""
+def test_same_params_and_seed_give_byte_identical_metrics(tmp_path):
+    """The tiny profile's chain twice, in two fresh folders and two processes with different hash seeds,
+    running at the same time (so both share the 2 cores) with the same thread settings."""
     a, b = tmp_path / "a", tmp_path / "b"
-    for root in (a, b):
+    procs = []
+    for root, hash_seed in ((a, "0"), (b, "123")):
         root.mkdir()
         write_params(root / "params.yaml")
-    other = subprocess.Popen([sys.executable, "-c", CHAIN_SCRIPT], cwd=b, env={**ENV, "PYTHONHASHSEED": "123"},
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    monkeypatch.chdir(a)
-    for argv in CHAIN:
-        assert main(argv) == 0, argv
-    log = other.communicate(timeout=300)[0]
-    assert other.returncode == 0, log[-3000:]
+        env = {**ENV, "PYTHONHASHSEED": hash_seed, "OMP_NUM_THREADS": "2"}
+        procs.append(subprocess.Popen([sys.executable, "-c", CHAIN_SCRIPT], cwd=root, env=env,
+                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+    for proc in procs:
+        log = proc.communicate(timeout=400)[0]
+        assert proc.returncode == 0, log[-3000:]
     files_a, files_b = compared_files(a), compared_files(b)
     assert METRICS in files_a and "models/nuscenes/day/encoder.pth" in files_a
     assert files_a[METRICS] == files_b[METRICS]
