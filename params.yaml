@@ -151,6 +151,7 @@ train:
   precision: bf16              # fp32 | bf16 | fp16 autocast (bf16 uses AMX on this CPU; see benchmarks)
   channels_last: true          # NHWC memory format (faster convolutions with bf16)
   compile: false               # torch.compile the networks (GPU; slow to warm up on CPU)
+  compile_losses: true         # torch.compile the photometric loss (fuses ~30 passes; eager fall-back, see docs/scaling.md)
   num_workers: 0               # DataLoader workers
   lr: 1.0e-4                   # Adam learning rate
   step_size: 5                 # StepLR period in epochs (authors: 5)

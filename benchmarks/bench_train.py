@@ -73,7 +73,8 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
                                     "channels_last": precision != "fp32", "compile": compile_})
     torch.manual_seed(0)
     model = build_model(p["model"], h, w, with_mono=True).to(dev)
-    obj = DayObjective(model, p["train_day"], num_scales=4, min_depth=0.1, max_depth=80.0, height=h, width=w)
+    obj = DayObjective(model, p["train_day"], num_scales=4, min_depth=0.1, max_depth=80.0, height=h, width=w,
+                       compile_losses=train.compile_losses)
     prepare_modules(obj, train)
     obj.on_epoch_start(0)
     obj.train_mode()

@@ -32,6 +32,7 @@ model:
 train:
   batch_size: 2
   log_every: 1
+  compile_losses: false  # a handful of steps: compiling would take longer than it saves
 train_day:
   epochs: 1
   freeze_teacher_epoch: 1

@@ -22,6 +22,7 @@ from syn2real.losses import (
     velocity_loss,
 )
 from syn2real.losses.photometric import SSIM_C1, SSIM_C2
+from syn2real.train.compiling import compiled_or_eager
 
 
 def _ssim_numpy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -167,3 +168,35 @@ def test_velocity_loss_known_value_and_gradient_at_rest() -> None:
     still = torch.zeros(2, 3, requires_grad=True)
     velocity_loss(still, torch.zeros(2, 3)).backward()
     assert torch.isfinite(still.grad).all()
+
+
+def test_compiled_photometric_error_matches_eager_values_and_gradients() -> None:
+    g = torch.Generator().manual_seed(7)
+    pred = torch.rand(2, 3, 12, 20, generator=g)
+    target = torch.rand(2, 3, 12, 20, generator=g)
+    fused = compiled_or_eager(photometric_error, True)
+    grads = []
+    for fn in (photometric_error, fused):
+        x = pred.clone().requires_grad_()
+        out = fn(x, target, 0.85)
+        (out * torch.linspace(0, 1, out.numel()).view_as(out)).sum().backward()
+        grads.append((out.detach(), x.grad))
+    (eager, eager_grad), (compiled, compiled_grad) = grads
+    assert torch.allclose(compiled, eager, atol=1e-5)
+    assert torch.allclose(compiled_grad, eager_grad, atol=1e-5)
+    assert compiled_grad.abs().sum() > 0
+
+
+def test_compile_failure_falls_back_to_eager_with_a_warning(monkeypatch: pytest.MonkeyPatch) -> None:
+    def broken_compile(fn, **kwargs):
+        def call(*args, **kw):
+            raise RuntimeError("no C++ compiler found")
+        return call
+
+    monkeypatch.setattr(torch, "compile", broken_compile)
+    fn = compiled_or_eager(photometric_error, True)
+    x, y = torch.rand(1, 3, 4, 5), torch.rand(1, 3, 4, 5)
+    with pytest.warns(RuntimeWarning, match="no C\\+\\+ compiler found"):
+        out = fn(x, y, 0.85)
+    assert torch.equal(out, photometric_error(x, y, 0.85))
+    assert compiled_or_eager(photometric_error, False) is photometric_error

@@ -23,8 +23,8 @@ from syn2real.train import checkpoint
 from syn2real.train.loop import TrainingInterrupted, fit, seed_everything
 from syn2real.train.objectives.base import ModuleObjective
 
-PARAMS = TrainParams(seed=3, precision="fp32", channels_last=False, compile=False, batch_size=4, devices=1,
-                     num_workers=0, lr=5e-2, step_size=2, gamma=0.5, log_every=1, checkpoint_every=3)
+PARAMS = TrainParams(seed=3, precision="fp32", channels_last=False, compile=False, compile_losses=False,
+                     batch_size=4, devices=1, num_workers=0, lr=5e-2, step_size=2, gamma=0.5, log_every=1, checkpoint_every=3)
 
 
 class ToyData(torch.utils.data.Dataset):

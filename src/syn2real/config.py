@@ -146,6 +146,7 @@ class TrainParams:
     precision: Literal["fp32", "bf16", "fp16"]
     channels_last: bool
     compile: bool
+    compile_losses: bool
     batch_size: int = spec(ge=1)
     devices: int = spec(ge=1)
     num_workers: int = spec(ge=0)

@@ -23,7 +23,8 @@ def main(argv: list[str]) -> int:
 
     model = build_model(params["model"], data.height, data.width, with_mono=True).to(device)
     objective = DayObjective(model, p, num_scales=data.num_scales, min_depth=params["model"].min_depth,
-                             max_depth=params["model"].max_depth, height=data.height, width=data.width)
+                             max_depth=params["model"].max_depth, height=data.height, width=data.width,
+                             compile_losses=params["train"].compile_losses)
     config = {"stage": "train_day", "dataset": args.dataset, "index": setup.file_digest(args.index / "train.csv"),
               **setup.sections(params, "model", "data", "train_day")}
     fit(objective, dataset, params["train"], epochs=p.epochs, lr=p.lr, out_dir=args.out,

@@ -260,7 +260,8 @@ class _SigtermFlag:
 def _run_key(params: TrainParams, epochs: int, lr: float, config: Any) -> str:
     # Settings that change no number (devices, workers, logging, checkpoint cadence) do not restart a run.
     train = {k: v for k, v in dataclasses.asdict(params).items()
-             if k not in ("devices", "num_workers", "log_every", "checkpoint_every", "compile")}
+             if k not in ("devices", "num_workers", "log_every", "checkpoint_every", "compile",
+                           "compile_losses")}
     return checkpoint.config_key({"train": train, "epochs": epochs, "lr": lr, "config": config})
 
 

@@ -26,6 +26,7 @@ from torch import Tensor
 from syn2real import geometry
 from syn2real.config import TrainDayParams
 from syn2real.losses import consistency, photometric, smoothness, velocity
+from syn2real.train.compiling import compiled_or_eager
 from syn2real.train.objectives.base import ModuleObjective
 
 TEACHER_PARTS = ("mono_encoder", "mono_depth", "pose_encoder", "pose")
@@ -67,8 +68,9 @@ class DayObjective(ModuleObjective):
     """Manydepth + mono teacher + md4all velocity on daytime video (batch keys of docs/contracts.md)."""
 
     def __init__(self, model: Any, p: TrainDayParams, *, num_scales: int, min_depth: float, max_depth: float,
-                 height: int, width: int) -> None:
+                 height: int, width: int, compile_losses: bool = False) -> None:
         self.model, self.p = model, p
+        self.photometric_error = compiled_or_eager(photometric.photometric_error, compile_losses)
         self.num_scales, self.min_depth, self.max_depth = num_scales, min_depth, max_depth
         self.height, self.width = height, width
         self.trainable = {name: getattr(model, name) for name in PARTS}
@@ -121,15 +123,15 @@ class DayObjective(ModuleObjective):
     def _reprojection_errors(self, batch: dict, depth: Tensor, poses: dict[int, Tensor]) -> Tensor:
         target = batch[("color", 0, 0)].float()
         K, inv_K = batch[("K", 0)].float(), batch[("inv_K", 0)].float()
-        errors = [photometric.photometric_error(
+        errors = [self.photometric_error(
             geometry.warp(batch[("color", f, 0)].float(), depth, poses[f], K, inv_K), target, self.p.ssim_weight)
             for f in (-1, 1)]
         return torch.cat(errors, 1)
 
     def _identity_errors(self, batch: dict) -> Tensor:
         target = batch[("color", 0, 0)].float()
-        return torch.cat([photometric.photometric_error(batch[("color", f, 0)].float(), target,
-                                                        self.p.ssim_weight) for f in (-1, 1)], 1)
+        return torch.cat([self.photometric_error(batch[("color", f, 0)].float(), target, self.p.ssim_weight)
+                          for f in (-1, 1)], 1)
 
     def _smoothness(self, batch: dict, outputs: dict) -> Tensor:
         total = sum(smoothness.edge_aware_smoothness(outputs[("disp", s)].float(), batch[("color", 0, s)].float())
@@ -184,6 +186,9 @@ class DayObjective(ModuleObjective):
         with torch.set_grad_enabled(not self.teacher_frozen and torch.is_grad_enabled()):
             mono = self.model.forward_mono(cur)
         mono_depths = self._full_res_depths(mono)
+        # The losses read the full-resolution frames 18 times a step: float32 and row-major once (the
+        # fused photometric kernel is ~25 % slower on channels-last 3-channel images).
+        batch = {**batch, **{("color", f, 0): batch[("color", f, 0)].float().contiguous() for f in (-1, 0, 1)}}
         identity = self._identity_errors(batch)
         terms = self._multi_terms(batch, multi, mono_depths, poses, identity, augmented)
         zero_t = identity.new_zeros(())
