@@ -305,6 +305,7 @@ stages:
     params:
       - tables
       - dag
+      - data.source
     outs:
       - reports/tables
       - reports/figures/qualitative.png

@@ -1,15 +1,20 @@
-"""The DAG on real-dataset folders (tiny fakes in the exact on-disk formats), in process.
+"""The whole DAG on real-dataset folders (tiny fakes in the exact on-disk formats), run by DVC.
 
-With the params switch (`params use params/tiny.yaml params/tiny_real.yaml --set data.roots.<ds>=<root>`):
-nuScenes generate (SOURCE.json only) -> split -> pair (external: md4all-layout translations) -> train_day
-(1 epoch) -> evaluate single + multi; RobotCar and DrivingStereo split -> evaluate of that model; and a
-Manydepth folder without our `model.json` (128 bins, like the authors' nuScenes release) evaluated as is.
+As a user with the data runs it, in a temporary git copy of the repo: `syn2real params use params/tiny.yaml
+params/tiny_real.yaml --set data.roots.nuscenes=<root> --set data.roots.drivingstereo=<root>`, `dvc repro
+split@nuscenes`, md4all-layout translations written into the nuScenes root (as md4all users have them), then
+`dvc repro`: generate (SOURCE.json only) -> split -> pair (external) -> train_day -> train_sa -> prior ->
+figures -> train_ra -> evaluate (nuScenes val, DrivingStereo zero-shot) -> baselines -> tables. RobotCar and
+a Manydepth folder without our `model.json` (128 bins, like the authors' nuScenes release) are evaluated
+with the DAG's day model.
 """
 
 from __future__ import annotations
 
 import json
-import shutil
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import cv2
@@ -19,6 +24,7 @@ import pytest
 
 pytest.importorskip("nuscenes")
 
+from conftest import copy_repo  # noqa: E402
 from fakes.drivingstereo_fake import write_fake_drivingstereo  # noqa: E402
 from fakes.nuscenes_fake import FakeScene, write_fake_nuscenes  # noqa: E402
 from fakes.robotcar_fake import write_fake_robotcar  # noqa: E402
@@ -26,7 +32,11 @@ from syn2real import cli  # noqa: E402
 from syn2real.augment import external_path  # noqa: E402
 from syn2real.config import load_params  # noqa: E402
 
+pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+ENV = {**os.environ, "DVC_NO_ANALYTICS": "1", "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}",
+       "SYN2REAL_NO_STAGE_LOG": "1"}
 SCENES = [
     FakeScene("scene-0001", "Day, peds crossing"),        # official train, day-clear
     FakeScene("scene-0004", "Night, wet road, rain"),     # train, night-rain
@@ -42,12 +52,17 @@ def run(*argv: str) -> None:
     assert cli.main(list(argv)) == 0, f"syn2real {' '.join(argv)} failed"
 
 
-def use_profile(ws: Path, *sets: str) -> Path:
-    params = ws / "params.yaml"
-    shutil.copy(REPO / "params.yaml", params)
-    args = [str(REPO / "params" / "tiny.yaml"), str(REPO / "params" / "tiny_real.yaml")]
-    run("params", "use", *args, *(a for s in sets for a in ("--set", s)), "--params", str(params))
-    return params
+def shell(cmd: list[str], cwd: Path) -> str:
+    done = subprocess.run(cmd, cwd=cwd, env=ENV, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, f"{' '.join(cmd)} failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
+    return done.stdout + done.stderr
+
+
+def use_profile(repo: Path, *sets: str) -> Path:
+    """The documented switch: `syn2real params use params/tiny.yaml params/tiny_real.yaml --set ...`."""
+    args = ["params/tiny.yaml", "params/tiny_real.yaml"]
+    shell(["syn2real", "params", "use", *args, *(a for s in sets for a in ("--set", s))], repo)
+    return repo / "params.yaml"
 
 
 def write_translations(root: Path, train_csv: Path) -> int:
@@ -65,60 +80,80 @@ def write_translations(root: Path, train_csv: Path) -> int:
 
 @pytest.fixture(scope="module")
 def nuscenes_dag(tmp_path_factory):
-    """Run the nuScenes part of the DAG once; tests inspect its outputs."""
+    """`dvc repro` of the whole tiny DAG over fake nuScenes and DrivingStereo roots; tests inspect it."""
     ws = tmp_path_factory.mktemp("real_dag")
-    root = ws / "nuscenes"
+    root, ds_root = ws / "nuscenes", ws / "drivingstereo"
     write_fake_nuscenes(root, SCENES)
-    params = str(use_profile(ws, f"data.roots.nuscenes={root}"))
-    run("generate", "--dataset", "nuscenes", "--out", str(ws / "raw"), "--params", params)
-    run("split", "--dataset", "nuscenes", "--raw", str(ws / "raw"), "--out", str(ws / "index"), "--params", params)
-    translated = write_translations(root, ws / "index" / "train.csv")
-    run("pair", "--dataset", "nuscenes", "--index", str(ws / "index"), "--out", str(ws / "paired"),
-        "--params", params)
-    run("train_day", "--dataset", "nuscenes", "--index", str(ws / "index"), "--out", str(ws / "day"),
-        "--state-dir", str(ws / "state"), "--no-progress", "--params", params)
-    for frames in ("single", "multi"):
-        run("evaluate", "--test", "nuscenes", "--split", "val", "--weights", str(ws / "day"), "--frames", frames,
-            "--index", str(ws / "index"), "--out", str(ws / "metrics" / f"day-{frames}.json"), "--params", params)
-    return ws, root, translated
+    write_fake_drivingstereo(ds_root, size=(800, 1762))  # the real full size, as the index declares
+    (ws / "repo").mkdir()
+    repo = copy_repo(ws / "repo")
+    use_profile(repo, f"data.roots.nuscenes={root}", f"data.roots.drivingstereo={ds_root}")
+    shell(["git", "commit", "-qam", "real-data profile"], repo)
+    shell(["dvc", "repro", "split@nuscenes"], repo)
+    translated = write_translations(root, repo / "data" / "index" / "nuscenes" / "train.csv")
+    log = shell(["dvc", "repro"], repo)
+    return repo, root, translated, log
+
+
+def test_every_stage_ran_on_the_real_folders(nuscenes_dag):
+    repo, _, _, log = nuscenes_dag
+    assert "up to date" in shell(["dvc", "status"], repo)
+    for stage in ("pair@nuscenes", "train_day@nuscenes", "train_sa@nuscenes-sa-cv",
+                  "prior@nuscenes", "figures@nuscenes", "train_ra@nuscenes-ra-full", "baselines@nuscenes",
+                  "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"):
+        assert f"Running stage '{stage}'" in log  # generate/split@nuscenes ran before the translations
+    for run_name in ("day", "sa-cv", "ra-full"):
+        summary = json.loads((repo / "models" / "nuscenes" / run_name / "train.json").read_text())
+        assert summary["steps"] >= 1 and np.isfinite(summary["final"]["loss"])
+    prior = pd.read_csv(next((repo / "data" / "prior" / "nuscenes").glob("*.tsv")), sep="\t")
+    assert prior.iloc[:, 1].sum() == pytest.approx(1.0, abs=1e-3)
+    table1 = (repo / "reports" / "tables" / "table1.md").read_text()
+    assert "real datasets of data.roots" in table1 and "embedded procedural world" not in table1
+    assert len(list((repo / "reports" / "tables").glob("table*.*"))) == 15
+    for fig in ("figures/nuscenes/synthetic_vs_real.png", "figures/nuscenes/consistency_maps.png",
+                "figures/qualitative.png", "figures/depth_distributions_nuscenes.png"):
+        assert cv2.imread(str(repo / "reports" / fig)) is not None, fig
+    ds = json.loads((repo / "reports/metrics/drivingstereo/nuscenes-ra-full-single.json").read_text())
+    assert {g: ds[g]["count"] for g in ("rain", "fog")} == {"rain": 2, "fog": 2}
 
 
 def test_generate_writes_only_source_json(nuscenes_dag):
-    ws, root, _ = nuscenes_dag
-    assert [p.name for p in (ws / "raw").iterdir()] == ["SOURCE.json"]
-    assert json.loads((ws / "raw" / "SOURCE.json").read_text()) == {"source": "real", "root": str(root)}
+    repo, root, _, _ = nuscenes_dag
+    raw = repo / "data" / "raw" / "nuscenes"
+    assert [p.name for p in raw.iterdir()] == ["SOURCE.json"]
+    assert json.loads((raw / "SOURCE.json").read_text()) == {"source": "real", "root": str(root)}
 
 
-def test_world_figure_is_a_placeholder_on_real_data(nuscenes_dag, tmp_path):
-    ws, _, _ = nuscenes_dag
-    out = tmp_path / "world_samples.png"
-    run("world_figure", "--raw", str(ws / "raw"), "--out", str(out), "--params", str(ws / "params.yaml"))
-    img = cv2.imread(str(out))
+def test_world_figure_is_a_placeholder_on_real_data(nuscenes_dag):
+    repo, _, _, _ = nuscenes_dag
+    img = cv2.imread(str(repo / "reports" / "figures" / "world_samples.png"))
     assert img is not None and img.shape[2] == 3  # the DAG output exists, although there is no world to draw
 
 
 def test_split_keeps_fine_labels_and_md4all_counts(nuscenes_dag):
-    ws, root, _ = nuscenes_dag
-    meta = json.loads((ws / "index" / "meta.json").read_text())
+    repo, root, _, _ = nuscenes_dag
+    index = repo / "data" / "index" / "nuscenes"
+    meta = json.loads((index / "meta.json").read_text())
     assert meta["source"] == "real" and meta["root"] == str(root)
     # 3 keyframes per scene; val: day-clear 1 scene, day-rain 1, night-clear 1, night-rain 1 (in both groups).
     assert meta["counts"]["val"] == {"day": 3, "night": 6, "rain": 6}
     assert meta["counts"]["train"] == {"day": 3, "night": 3, "rain": 3}
-    val = pd.read_csv(ws / "index" / "val.csv", dtype=str, keep_default_na=False)
+    val = pd.read_csv(index / "val.csv", dtype=str, keep_default_na=False)
     assert list(val.columns[-1:]) == ["condition_fine"]
     assert set(val["condition_fine"]) == {"day-clear", "day-rain", "night-clear", "night-rain"}
     for rel in val["depth_gt"]:  # GT written atomically inside the index folder, relative to it
-        assert rel.startswith("gt/") and (ws / "index" / rel).is_file()
+        assert rel.startswith("gt/") and (index / rel).is_file()
 
 
 def test_pair_external_reads_md4all_translations(nuscenes_dag):
-    ws, root, translated = nuscenes_dag
-    manifest = pd.read_csv(ws / "paired" / "manifest.csv")
+    repo, root, translated, _ = nuscenes_dag
+    paired = repo / "data" / "paired" / "nuscenes"
+    manifest = pd.read_csv(paired / "manifest.csv")
     assert len(manifest) == 2 * translated and set(manifest["condition"]) == {"night", "rain"}
+    params = load_params(repo / "params.yaml")
     for condition, grey in TRANSLATED.items():
         row = manifest[manifest["condition"] == condition].iloc[0]
-        img = cv2.imread(str(ws / "paired" / row["paired"]))
-        params = load_params(ws / "params.yaml")
+        img = cv2.imread(str(paired / row["paired"]))
         assert img.shape == (params["data"].height, params["data"].width, 3)
         assert np.abs(img.astype(int) - grey).max() <= 1  # the translation itself, not a classical one
     assert manifest["image"].str.startswith("trainval/sweeps/").any()  # context sweeps are paired too
@@ -135,38 +170,37 @@ def test_external_path_md4all_layout(tmp_path):
 
 
 def test_train_day_and_evaluate_group_md4all_style(nuscenes_dag):
-    ws, _, _ = nuscenes_dag
-    summary = json.loads((ws / "day" / "train.json").read_text())
+    repo, _, _, _ = nuscenes_dag
+    summary = json.loads((repo / "models" / "nuscenes" / "day" / "train.json").read_text())
     assert summary["samples"] == 3 and summary["steps"] >= 1  # the 3 day-clear train keyframes only
     assert np.isfinite(summary["final"]["loss"]) and summary["final"]["velocity"] > 0  # poses reach the loss
-    for frames in ("single", "multi"):
-        metrics = json.loads((ws / "metrics" / f"day-{frames}.json").read_text())
+    metrics_dir = repo / "reports" / "metrics" / "nuscenes"
+    for name in ("nuscenes-day-multi", "nuscenes-ra-full-single"):
+        metrics = json.loads((metrics_dir / f"{name}.json").read_text())
         assert {g: metrics[g]["count"] for g in ("day", "night", "rain")} == {"day": 3, "night": 6, "rain": 6}
         assert metrics["all"]["count"] == 12 and "clear" not in metrics
-        per_image = pd.read_csv(ws / "metrics" / f"day-{frames}.tsv", sep="\t")
+        per_image = pd.read_csv(metrics_dir / f"{name}.tsv", sep="\t")
         night = per_image[per_image["condition"].str.contains("night")]["abs_rel"].mean()
         assert metrics["night"]["abs_rel"] == pytest.approx(night, rel=1e-5)  # night-rain rows included
         assert np.isfinite(metrics["all"]["abs_rel"])
 
 
-def test_robotcar_and_drivingstereo_evaluate_the_nuscenes_model(nuscenes_dag, tmp_path):
-    ws, _, _ = nuscenes_dag
+def test_robotcar_evaluates_the_nuscenes_model(nuscenes_dag, tmp_path):
+    repo, _, _, _ = nuscenes_dag
     write_fake_robotcar(tmp_path / "robotcar")
-    write_fake_drivingstereo(tmp_path / "ds", size=(800, 1762))  # the real full size, as the index declares
-    params = str(use_profile(tmp_path, f"data.roots.robotcar={tmp_path / 'robotcar'}",
-                             f"data.roots.drivingstereo={tmp_path / 'ds'}"))
-    expected = {"robotcar": ("test", {"day": 1, "night": 1}), "drivingstereo": ("test", {"rain": 2, "fog": 2})}
-    for ds, (split, groups) in expected.items():
-        run("generate", "--dataset", ds, "--out", str(tmp_path / "raw" / ds), "--params", params)
-        run("split", "--dataset", ds, "--raw", str(tmp_path / "raw" / ds), "--out", str(tmp_path / "index" / ds),
-            "--params", params)
-        out = tmp_path / "metrics" / f"{ds}.json"
-        run("evaluate", "--test", ds, "--split", split, "--weights", str(ws / "day"), "--frames", "single",
-            "--index", str(tmp_path / "index" / ds), "--out", str(out), "--params", params)
-        metrics = json.loads(out.read_text())
-        assert {g: metrics[g]["count"] for g in groups} == groups
-        assert np.isfinite(metrics["all"]["abs_rel"])
-    samples = np.load(tmp_path / "metrics" / "robotcar.samples.npz")
+    params = tmp_path / "params.yaml"
+    params.write_text((REPO / "params.yaml").read_text())
+    run("params", "use", str(REPO / "params" / "tiny.yaml"), str(REPO / "params" / "tiny_real.yaml"),
+        "--set", f"data.roots.robotcar={tmp_path / 'robotcar'}", "--params", str(params))
+    raw, index, out = tmp_path / "raw", tmp_path / "index", tmp_path / "robotcar.json"
+    run("generate", "--dataset", "robotcar", "--out", str(raw), "--params", str(params))
+    run("split", "--dataset", "robotcar", "--raw", str(raw), "--out", str(index), "--params", str(params))
+    run("evaluate", "--test", "robotcar", "--split", "test", "--weights", str(repo / "models" / "nuscenes" / "day"),
+        "--frames", "single", "--index", str(index), "--out", str(out), "--params", str(params))
+    metrics = json.loads(out.read_text())
+    assert {g: metrics[g]["count"] for g in ("day", "night")} == {"day": 1, "night": 1}
+    assert np.isfinite(metrics["all"]["abs_rel"])
+    samples = np.load(tmp_path / "robotcar.samples.npz")
     assert samples["gt"].shape[1:] == (768, 1280)  # GT kept at the crop, the prediction upsampled to it
 
 
@@ -176,8 +210,8 @@ def test_evaluate_foreign_folder_without_sidecar_128_bins(nuscenes_dag, tmp_path
 
     from syn2real.models import build_model, load_weights_folder, save_weights_folder
 
-    ws, _, _ = nuscenes_dag
-    params = load_params(ws / "params.yaml")
+    repo, _, _, _ = nuscenes_dag
+    params = load_params(repo / "params.yaml")
     assert params["model"].num_depth_bins != 128  # the params alone would build the wrong encoder
     foreign = tmp_path / "released"
     model = build_model(dataclasses.replace(params["model"], num_depth_bins=128), 64, 96, with_mono=False)
@@ -186,6 +220,7 @@ def test_evaluate_foreign_folder_without_sidecar_128_bins(nuscenes_dag, tmp_path
     assert load_weights_folder(foreign, params["model"]).encoder.num_depth_bins == 128
     out = tmp_path / "released-multi.json"
     run("evaluate", "--test", "nuscenes", "--split", "val", "--weights", str(foreign), "--frames", "multi",
-        "--index", str(ws / "index"), "--out", str(out), "--params", str(ws / "params.yaml"))
+        "--index", str(repo / "data" / "index" / "nuscenes"), "--out", str(out),
+        "--params", str(repo / "params.yaml"))
     metrics = json.loads(out.read_text())
     assert metrics["all"]["count"] == 12 and np.isfinite(metrics["all"]["rmse"])

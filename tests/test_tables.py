@@ -50,6 +50,16 @@ def test_bold_best_underline_second_and_not_run(tmp_path):
     assert "not run" in out["csv"]
 
 
+def test_our_block_names_the_data_it_ran_on(tmp_path):
+    _write(tmp_path, "nuscenes-sa-ld-multi", _metrics(0.30, 9.0, a1=0.70))
+    embedded = build_table(T4, tmp_path, seeds=(1,))
+    real = build_table(T4, tmp_path, seeds=(1,), source="real")
+    assert "embedded procedural world" in embedded["md"] and "data.roots" not in embedded["md"]
+    assert "real datasets of data.roots" in real["md"] and "embedded procedural world" not in real["md"]
+    assert "real datasets of data.roots" in real["tex"]
+    assert real["csv"] == embedded["csv"]  # the csv's block column says ours / published either way
+
+
 def test_published_block_marks_its_own_best():
     spec = T4
     out = build_table(spec, Path("/nonexistent"), seeds=(1,))

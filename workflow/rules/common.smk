@@ -31,7 +31,7 @@ TRACKED = {
                   "evaluate.protocols.{dataset}", "evaluate.batch_size", "evaluate.precision",
                   "evaluate.channels_last", "evaluate.figure_samples", "data.height", "data.width", "model",
                   "train.seed"],
-    "tables": ["tables", "dag"],
+    "tables": ["tables", "dag", "data.source"],
 }
 
 

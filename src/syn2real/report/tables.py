@@ -24,7 +24,8 @@ LATEX_HEADERS = {"abs_rel": "AbsRel", "sq_rel": "SqRel", "rmse": "RMSE", "delta1
 DIGITS = {"abs_rel": 4, "sq_rel": 3, "rmse": 3, "delta1": 2}
 HIGHER_IS_BETTER = {"delta1"}
 FRAMES_TEXT = {"single": "1", "multi": "2(-1,0)", "mono": "1"}
-OURS_LABEL = "Ours: this pipeline on the embedded procedural world (raw metric scale)"
+OURS_LABELS = {"procedural": "Ours: this pipeline on the embedded procedural world (raw metric scale)",
+               "real": "Ours: this pipeline on the real datasets of data.roots (raw metric scale)"}
 NOT_RUN = "not run"
 
 Values = dict[str, dict[str, "Stat"]]  # condition -> metric -> Stat
@@ -82,15 +83,16 @@ def load_our_values(paths: Sequence[Path], conditions: Sequence[str]) -> Values 
     return values
 
 
-def our_block(spec: TableSpec, metrics_dir: Path, seeds: Sequence[int]) -> Block:
-    """Our rows of one table from the metrics folder."""
+def our_block(spec: TableSpec, metrics_dir: Path, seeds: Sequence[int],
+              data_source: str = "procedural") -> Block:
+    """Our rows of one table from the metrics folder; `data_source` (params `data.source`) names the data."""
     seed_list: list[int | None] = [None] if len(seeds) <= 1 else list(seeds)
     rows = []
     for r in spec.rows:
         paths = [metrics_file(metrics_dir, spec.test, r, s) for s in seed_list]
         source = ", ".join(str(p) for p in paths)
         rows.append(Row(r.label, FRAMES_TEXT[r.frames], source, load_our_values(paths, spec.conditions)))
-    return Block(OURS_LABEL, tuple(rows))
+    return Block(OURS_LABELS[data_source], tuple(rows))
 
 
 def published_block(spec: TableSpec) -> Block:
@@ -242,7 +244,7 @@ def render_csv(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[dict])
     records = []
     for block in blocks:
         for row in block.rows:
-            rec = {"block": "ours" if block.title == OURS_LABEL else "published", "method": row.label,
+            rec = {"block": "ours" if block.title in OURS_LABELS.values() else "published", "method": row.label,
                    "frames": row.frames, "source": row.source, "status": NOT_RUN if row.values is None else "ok"}
             for cond, per_metric in (row.values or {}).items():
                 for m, stat in per_metric.items():
@@ -259,9 +261,10 @@ def render_csv(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[dict])
     return buf.getvalue()
 
 
-def build_table(spec: TableSpec, metrics_dir: Path, seeds: Sequence[int]) -> dict[str, str]:
-    """``{"md": ..., "tex": ..., "csv": ...}`` for one table."""
-    ours, published = our_block(spec, metrics_dir, seeds), published_block(spec)
+def build_table(spec: TableSpec, metrics_dir: Path, seeds: Sequence[int],
+                source: str = "procedural") -> dict[str, str]:
+    """``{"md": ..., "tex": ..., "csv": ...}`` for one table; `source` is params `data.source`."""
+    ours, published = our_block(spec, metrics_dir, seeds, source), published_block(spec)
     claims = claim_rows(spec, ours, published)
     blocks = (ours, published)
     return {"md": render_markdown(spec, blocks, claims), "tex": render_latex(spec, blocks),

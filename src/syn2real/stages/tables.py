@@ -29,12 +29,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def write_tables(metrics_dir: Path, out_dir: Path, seeds: tuple[int, ...]) -> list[Path]:
+def write_tables(metrics_dir: Path, out_dir: Path, seeds: tuple[int, ...], source: str) -> list[Path]:
     """Every table as .md, .tex and .csv, as one atomic folder (it replaces `out_dir`); returns the paths."""
     names = []
     with atomic_path(out_dir, directory=True) as tmp:
         for spec in TABLES:
-            for ext, text in build_table(spec, metrics_dir, seeds).items():
+            for ext, text in build_table(spec, metrics_dir, seeds, source).items():
                 (tmp / f"{spec.name}.{ext}").write_text(text)
                 names.append(f"{spec.name}.{ext}")
     return [out_dir / name for name in names]
@@ -48,9 +48,10 @@ def figure_inputs(metrics_dir: Path, test: str, frames: str, seeds: tuple[int, .
 
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
-    seeds = load_params(args.params)["tables"].seeds
+    params = load_params(args.params)
+    seeds = params["tables"].seeds
     metrics_dir, out_dir = Path(args.metrics), Path(args.out)
-    for path in write_tables(metrics_dir, out_dir, seeds):
+    for path in write_tables(metrics_dir, out_dir, seeds, params["data"].source):
         print(f"wrote {path}")
     if args.figures:
         out = Path(args.figures) / "qualitative.png"
