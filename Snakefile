@@ -3,6 +3,7 @@
 # `--configfile other.yaml` or `--config key=value`. `snakemake --cores 2 tables` reproduces the tables.
 
 configfile: "params.yaml"
+report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"

@@ -77,6 +77,15 @@ def test_every_stage_ran_and_wrote_metrics(runs):
     assert (dvc_root / "reports/figures/world_samples.png").stat().st_size > 1000
 
 
+def test_snakemake_report_holds_the_tables_and_figures(runs):
+    smk_root = runs[1]
+    run(["snakemake", "--cores", "2", "--report", "report.html"], smk_root)
+    html = (smk_root / "report.html").read_text(errors="replace")
+    for name in ("qualitative.png", "consistency_maps.png", "synthetic_vs_real.png", "world_samples.png",
+                 "table1.csv", "table4.csv", "tableS1.csv", "Tables", "Figures"):
+        assert name in html, f"{name} missing from the Snakemake report"
+
+
 def test_noop_repro_is_fast_and_runs_nothing(runs):
     dvc_root = runs[0]
     start = time.perf_counter()

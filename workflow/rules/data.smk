@@ -23,7 +23,7 @@ rule world_figure:
         raw=expand("data/raw/{dataset}", dataset=RUNS["datasets"]),
         code="src/syn2real/stages/world_figure.py",
     output:
-        figure="reports/figures/world_samples.png",
+        figure=report("reports/figures/world_samples.png", caption="../report/world.rst", category="Data"),
     params:
         tracked=tracked("world_figure"),
     log:

@@ -75,8 +75,9 @@ rule tables:
         baselines=[path for ds in RUNS["baselines"] for path in baseline_outputs(ds)],
         code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
     output:
-        tables=directory("reports/tables"),
-        figure="reports/figures/qualitative.png",
+        tables=report(directory("reports/tables"), patterns=["{name}.csv"], caption="../report/tables.rst",
+                      category="Tables"),
+        figure=report("reports/figures/qualitative.png", caption="../report/qualitative.rst", category="Figures"),
     params:
         tracked=tracked("tables"),
     log:

@@ -64,7 +64,8 @@ rule prior:
         code=["src/syn2real/losses", "src/syn2real/stages/prior.py"],
     output:
         prior=directory("data/prior/{dataset}"),
-        figure="reports/figures/depth_distributions_{dataset}.png",
+        figure=report("reports/figures/depth_distributions_{dataset}.png", caption="../report/distributions.rst",
+                      category="Figures", subcategory="{dataset}"),
     params:
         tracked=tracked("prior"),
     log:
@@ -116,8 +117,10 @@ rule figures:
               "src/syn2real/evaluation", "src/syn2real/losses/reweight.py"],
     output:
         gap="reports/metrics/{dataset}/gap.json",
-        gap_figure="reports/figures/{dataset}/synthetic_vs_real.png",
-        maps="reports/figures/{dataset}/consistency_maps.png",
+        gap_figure=report("reports/figures/{dataset}/synthetic_vs_real.png", caption="../report/gap.rst",
+                          category="Figures", subcategory="{dataset}"),
+        maps=report("reports/figures/{dataset}/consistency_maps.png", caption="../report/consistency.rst",
+                    category="Figures", subcategory="{dataset}"),
     params:
         tracked=tracked("figures"),
     log:
