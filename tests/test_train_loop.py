@@ -120,8 +120,19 @@ def test_sigterm_saves_state_and_resume_matches(tmp_path):
     assert all(torch.equal(a[k], b[k]) for k in a)
 
 
+def test_finished_run_leaves_no_state_and_a_rerun_trains_again(tmp_path):
+    first = _train(tmp_path / "a", tmp_path / "s")
+    assert first.resumed_from_step == 0 and not (tmp_path / "s").exists()  # the state was only for resuming
+    (tmp_path / "a" / "net.pth").unlink()
+    again = _train(tmp_path / "a", tmp_path / "s")  # e.g. `dvc repro -f`, or DVC saw changed code
+    assert again.resumed_from_step == 0 and again.steps == first.steps and again.wall_s > 0
+    assert (tmp_path / "a" / "net.pth").is_file()
+
+
 def test_changed_config_starts_fresh(tmp_path):
-    _train(tmp_path / "a", tmp_path / "s")
+    with pytest.raises(TrainingInterrupted):
+        _train(tmp_path / "a", tmp_path / "s", term_at=5)  # leaves a resumable state at step 5
+    assert (tmp_path / "s" / checkpoint.STATE_FILE).is_file()
     res = fit(ToyObjective(), ToyData(), dataclasses.replace(PARAMS, gamma=0.9), epochs=3, lr=PARAMS.lr,
               out_dir=tmp_path / "b", state_dir=tmp_path / "s", config={"toy": 1}, progress=False)
     assert res.resumed_from_step == 0 and res.steps == 18

@@ -1,7 +1,9 @@
 """Resume state: everything needed to continue a run bit-for-bit, saved atomically.
 
 The state lives in `.cache/train/<ds>/<run>/state.pt` (outside the DVC-tracked weights folder). It is keyed
-by a hash of the params that matter, so a changed config never resumes from a stale run.
+by a hash of the params that matter, so a changed config never resumes from a stale run, and it is deleted
+once the weights folder is written: it serves interrupted runs only, so a rerun after a finished run (DVC saw
+changed code, `dvc repro -f`) trains again instead of re-exporting the old result.
 """
 
 from __future__ import annotations
@@ -60,3 +62,11 @@ def load_state(state_dir: str | Path, key: str) -> dict[str, Any] | None:
     except Exception:  # noqa: BLE001 - a corrupt state (e.g. disk full) means: start fresh, never crash
         return None
     return state if state.get("key") == key else None
+
+
+def clear_state(state_dir: str | Path) -> None:
+    """Delete the resume state of a finished run (and its folder when nothing else is in it)."""
+    folder = Path(state_dir)
+    (folder / STATE_FILE).unlink(missing_ok=True)
+    if folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()

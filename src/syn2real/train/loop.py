@@ -338,6 +338,8 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
     if info.main:
         _export(objective, run, result, Path(out_dir), params, summary or {}, config)
     distributed.barrier(info)
+    if info.main:
+        checkpoint.clear_state(state_dir)
     return result
 
 
