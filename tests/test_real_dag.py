@@ -110,6 +110,7 @@ def test_every_stage_ran_on_the_real_folders(nuscenes_dag):
     table1 = (repo / "reports" / "tables" / "table1.md").read_text()
     assert "real datasets of data.roots" in table1 and "embedded procedural world" not in table1
     assert len(list((repo / "reports" / "tables").glob("table*.*"))) == 15
+    assert (repo / "reports" / "tables" / "significance.md").is_file()
     for fig in ("figures/nuscenes/synthetic_vs_real.png", "figures/nuscenes/consistency_maps.png",
                 "figures/qualitative.png", "figures/depth_distributions_nuscenes.png"):
         assert cv2.imread(str(repo / "reports" / fig)) is not None, fig

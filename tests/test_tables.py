@@ -135,7 +135,8 @@ def test_stage_writes_all_tables_and_figure(tmp_path):
                             "--figures", str(tmp_path / "fig")])
     assert rc == 0
     names = sorted(p.name for p in (tmp_path / "tables").iterdir())
-    assert names == sorted(f"table{t}.{e}" for t in ("1", "2", "3", "4", "S1") for e in ("md", "tex", "csv"))
+    assert names == sorted([f"table{t}.{e}" for t in ("1", "2", "3", "4", "S1") for e in ("md", "tex", "csv")]
+                           + ["significance.csv", "significance.md"])
     assert (tmp_path / "fig" / "qualitative.png").stat().st_size > 1000
     assert "not run" in (tmp_path / "tables" / "table2.md").read_text()
 

@@ -1,6 +1,7 @@
 """`syn2real tables`: the paper's Tables 1-4 and S1 from our metrics, with the published numbers beside them.
 
-Reads ``<metrics>/<test>/<model_ds>-<run>-<frames>[-s<seed>].json`` (missing files give "not run" rows) and,
+Reads ``<metrics>/<test>/<model_ds>-<run>-<frames>[-s<seed>].json`` (missing files give "not run" rows), the
+per-image ``.tsv`` beside them for ``significance.md`` (is each claimed difference more than image noise?) and,
 with ``--figures``, the ``nuscenes-{day,sa-ld,ra-full}-multi.samples.npz`` files of the nuScenes-like val set
 for the qualitative figure.
 """
@@ -13,7 +14,9 @@ from pathlib import Path
 from syn2real.config import load_params
 from syn2real.io import atomic_path
 from syn2real.errors import DataError
+from syn2real.evaluation.aggregate import condition_groups
 from syn2real.report.figures import FIGURE_RUNS, qualitative_figure
+from syn2real.report.significance import render, significance_frame
 from syn2real.report.specs import TABLES
 from syn2real.report.tables import build_table
 
@@ -29,15 +32,26 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def condition_groups_for(source: str):
+    """Per-image condition label -> groups: md4all's rule on real labels, '-' parts on the embedded world."""
+    if source == "real":
+        from syn2real.data.sources.real_common import eval_groups
+
+        return eval_groups
+    return condition_groups
+
+
 def write_tables(metrics_dir: Path, out_dir: Path, seeds: tuple[int, ...], source: str) -> list[Path]:
-    """Every table as .md, .tex and .csv, as one atomic folder (it replaces `out_dir`); returns the paths."""
-    names = []
+    """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv), as
+    one atomic folder (it replaces `out_dir`); returns the paths."""
+    files = {f"{spec.name}.{ext}": text for spec in TABLES
+             for ext, text in build_table(spec, metrics_dir, seeds, source).items()}
+    frame = significance_frame(metrics_dir, seeds, condition_groups_for(source))
+    files.update({f"significance.{ext}": text for ext, text in render(frame).items()})
     with atomic_path(out_dir, directory=True) as tmp:
-        for spec in TABLES:
-            for ext, text in build_table(spec, metrics_dir, seeds, source).items():
-                (tmp / f"{spec.name}.{ext}").write_text(text)
-                names.append(f"{spec.name}.{ext}")
-    return [out_dir / name for name in names]
+        for name, text in files.items():
+            (tmp / name).write_text(text)
+    return [out_dir / name for name in files]
 
 
 def figure_inputs(metrics_dir: Path, test: str, frames: str, seeds: tuple[int, ...]) -> list[Path]:

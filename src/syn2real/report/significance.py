@@ -1,0 +1,121 @@
+"""Is a difference between two runs more than noise? A paired bootstrap over the test images.
+
+The tables compare runs by their mean AbsRel over a few dozen test images; on the embedded world's val split
+(22 night and 22 rain images) such means move by a few per cent between near-identical models. For every
+claim of the paper's tables and every step of the Table 4 ablation, this module takes the per-image metrics
+of both runs (the evaluate stage's ``<stem>.tsv``), pairs them by image, and resamples the images: the
+mean of ``baseline - ours`` (positive = ours is better) with its 95 % percentile interval. An interval that
+contains 0 says the two runs are not distinguishable on this test set.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from syn2real.report.specs import TABLES, RowSpec, TableSpec
+
+RESAMPLES = 10_000
+METRICS = ("abs_rel", "rmse")
+HEADERS = {"abs_rel": "ΔAbsRel", "rmse": "ΔRMSE (m)"}
+
+
+def paired_bootstrap(ours: np.ndarray, baseline: np.ndarray, resamples: int = RESAMPLES,
+                     seed: int = 0) -> tuple[float, float, float]:
+    """Mean of ``baseline - ours`` over images and its 95 % percentile bootstrap interval.
+
+    Args:
+        ours: per-image values, (N,).
+        baseline: per-image values of the same images in the same order, (N,).
+        resamples: bootstrap resamples of the N images.
+        seed: resampling seed (the result is deterministic).
+
+    Returns:
+        ``(mean, low, high)``.
+    """
+    diff = np.asarray(baseline, dtype=np.float64) - np.asarray(ours, dtype=np.float64)
+    if diff.ndim != 1 or diff.size == 0:
+        raise ValueError(f"need two equally long, non-empty per-image series, got shape {diff.shape}")
+    picks = np.random.default_rng(seed).integers(0, diff.size, size=(resamples, diff.size))
+    low, high = np.percentile(diff[picks].mean(1), [2.5, 97.5])
+    return float(diff.mean()), float(low), float(high)
+
+
+def comparisons(tables: Sequence[TableSpec] = TABLES) -> list[tuple[TableSpec, RowSpec, RowSpec]]:
+    """(table, ours, baseline) for every claim and every consecutive step of the Table 4 ablation."""
+    out = []
+    for spec in tables:
+        rows = {r.label: r for r in spec.rows}
+        pairs = [(rows[c.ours], rows[c.baseline]) for c in spec.claims]
+        if spec.paper_table == "4":
+            pairs += [(b, a) for a, b in zip(spec.rows, spec.rows[1:])]
+        seen = set()
+        for ours, base in pairs:
+            if (ours.label, base.label) not in seen:
+                seen.add((ours.label, base.label))
+                out.append((spec, ours, base))
+    return out
+
+
+def _per_image(metrics_dir: Path, test: str, row: RowSpec, suffix: str) -> pd.DataFrame | None:
+    path = metrics_dir / test / f"{row.model_ds}-{row.run}-{row.frames}{suffix}.tsv"
+    return pd.read_csv(path, sep="\t", dtype={"condition": str}) if path.is_file() else None
+
+
+def _verdict(low: float, high: float) -> str:
+    return "ours better" if low > 0 else "baseline better" if high < 0 else "not distinguishable"
+
+
+def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, suffix: str,
+            groups: Callable[[str], Iterable[str]]) -> list[dict]:
+    """One record per condition of the table (empty when either run has no per-image file)."""
+    a, b = _per_image(metrics_dir, spec.test, ours, suffix), _per_image(metrics_dir, spec.test, base, suffix)
+    if a is None or b is None:
+        return []
+    joined = a.merge(b, on="index", suffixes=("_ours", "_base"), validate="one_to_one")
+    if len(joined) != len(a) or len(joined) != len(b):
+        raise ValueError(f"{ours.run} and {base.run} were evaluated on different images of {spec.test}")
+    records = []
+    for cond in spec.conditions:
+        part = joined[[cond in groups(c) for c in joined["condition_ours"]]]
+        if part.empty:
+            continue
+        rec = {"table": spec.name, "test": spec.test, "ours": ours.label, "baseline": base.label,
+               "condition": cond, "images": len(part)}
+        for m in METRICS:
+            mean, low, high = paired_bootstrap(part[f"{m}_ours"].to_numpy(), part[f"{m}_base"].to_numpy())
+            rec.update({f"{m}_diff": mean, f"{m}_low": low, f"{m}_high": high, f"{m}_verdict": _verdict(low, high)})
+        records.append(rec)
+    return records
+
+
+def significance_frame(metrics_dir: Path, seeds: Sequence[int], groups: Callable[[str], Iterable[str]]) -> pd.DataFrame:
+    """Every comparison (first seed's files when there are several) as one frame."""
+    suffix = "" if len(seeds) <= 1 else f"-s{seeds[0]}"
+    records = [rec for spec, ours, base in comparisons() for rec in compare(spec, ours, base, metrics_dir, suffix,
+                                                                               groups)]
+    return pd.DataFrame.from_records(records)
+
+
+def render(frame: pd.DataFrame) -> dict[str, str]:
+    """``{"md": ..., "csv": ...}``."""
+    lines = ["# Paired differences between runs (bootstrap over the test images)", "",
+             f"Per image, baseline minus ours (positive = ours is better), mean over images and its 95 % interval "
+             f"over {RESAMPLES} resamples of the images (seed 0). An interval containing 0: not distinguishable "
+             "on this test set. Raw metric scale.", "",
+             "| Table | Ours | Baseline | Condition | Images | " + " | ".join(HEADERS[m] for m in METRICS) + " |",
+             "|---|---|---|---|---|" + "---|" * len(METRICS)]
+    for r in frame.to_dict("records"):
+        cells = [f"{r[f'{m}_diff']:+.4f} [{r[f'{m}_low']:+.4f}, {r[f'{m}_high']:+.4f}] {r[f'{m}_verdict']}"
+                 for m in METRICS]
+        lines.append(f"| {r['table']} | {r['ours']} | {r['baseline']} | {r['condition']} | {r['images']} | "
+                     + " | ".join(cells) + " |")
+    if frame.empty:
+        lines.append("| (no pair of runs with per-image metrics) | | | | | " + " | " * (len(METRICS) - 1) + " |")
+    buf = io.StringIO()
+    frame.to_csv(buf, index=False, float_format="%.6g")
+    return {"md": "\n".join(lines) + "\n", "csv": buf.getvalue()}
