@@ -74,8 +74,9 @@ def test_compare_pairs_images_by_index_and_names_the_winner(tmp_path):
     _per_image(tmp_path, "nuscenes-sa-ld-multi", base, conditions)
     _per_image(tmp_path, "nuscenes-ra-full-multi", ours, conditions, order=rng.permutation(40))  # rows shuffled
     rows = {s.run: s for s in T4.rows}
-    records = {r["condition"]: r for r in compare(T4, rows["ra-full"], rows["sa-ld"], tmp_path, "", condition_groups)}
-    assert records["night"]["abs_rel_diff"] == pytest.approx(0.05) and records["night"]["abs_rel_verdict"] == "ours better"
+    records = {r["condition"]: r for r in compare(T4, rows["ra-full"], rows["sa-ld"], tmp_path, None, condition_groups)}
+    assert records["night"]["abs_rel_diff"] == pytest.approx(0.05)
+    assert records["night"]["abs_rel_verdict"] == "ours better"
     assert records["rain"]["abs_rel_verdict"] == "not distinguishable" and records["rain"]["images"] == 20
     assert records["night"]["rmse_diff"] == pytest.approx(0.5)
 
@@ -85,12 +86,12 @@ def test_compare_refuses_runs_evaluated_on_different_images(tmp_path):
     _per_image(tmp_path, "nuscenes-sa-cv-multi", np.full(4, 0.3), ["night"] * 4)
     rows = {s.run: s for s in T4.rows}
     with pytest.raises(ValueError, match="different images"):
-        compare(T4, rows["sa-cv"], rows["sa-ld"], tmp_path, "", condition_groups)
+        compare(T4, rows["sa-cv"], rows["sa-ld"], tmp_path, None, condition_groups)
 
 
 def test_missing_runs_are_skipped_and_the_stage_writes_both_files(tmp_path):
     assert significance_frame(tmp_path, (1,), condition_groups).empty
-    assert "no pair of runs" in render(significance_frame(tmp_path, (1,), condition_groups))["md"]
+    assert "No pair of runs" in render(significance_frame(tmp_path, (1,), condition_groups))["md"]
     conditions = ["night", "rain"] * 5
     _per_image(tmp_path / "metrics", "nuscenes-sa-ld-multi", np.full(10, 0.3), conditions)
     _per_image(tmp_path / "metrics", "nuscenes-sa-feat-multi", np.full(10, 0.2), conditions)

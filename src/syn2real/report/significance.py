@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from syn2real.report.specs import TABLES, RowSpec, TableSpec
+from syn2real.report.tables import metrics_file
 
 RESAMPLES = 10_000
 METRICS = ("abs_rel", "rmse")
@@ -61,8 +62,8 @@ def comparisons(tables: Sequence[TableSpec] = TABLES) -> list[tuple[TableSpec, R
     return out
 
 
-def _per_image(metrics_dir: Path, test: str, row: RowSpec, suffix: str) -> pd.DataFrame | None:
-    path = metrics_dir / test / f"{row.model_ds}-{row.run}-{row.frames}{suffix}.tsv"
+def _per_image(metrics_dir: Path, test: str, row: RowSpec, seed: int | None) -> pd.DataFrame | None:
+    path = metrics_file(metrics_dir, test, row, seed).with_suffix(".tsv")
     return pd.read_csv(path, sep="\t", dtype={"condition": str}) if path.is_file() else None
 
 
@@ -70,10 +71,14 @@ def _verdict(low: float, high: float) -> str:
     return "ours better" if low > 0 else "baseline better" if high < 0 else "not distinguishable"
 
 
-def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, suffix: str,
+def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, seed: int | None,
             groups: Callable[[str], Iterable[str]]) -> list[dict]:
-    """One record per condition of the table (empty when either run has no per-image file)."""
-    a, b = _per_image(metrics_dir, spec.test, ours, suffix), _per_image(metrics_dir, spec.test, base, suffix)
+    """One record per condition of the table (empty when either run has no per-image file).
+
+    `seed` picks the ``-s<seed>`` files (None: the single-seed names); `groups` maps an image's condition
+    label to its groups (md4all's overlapping groups on real data).
+    """
+    a, b = _per_image(metrics_dir, spec.test, ours, seed), _per_image(metrics_dir, spec.test, base, seed)
     if a is None or b is None:
         return []
     joined = a.merge(b, on="index", suffixes=("_ours", "_base"), validate="one_to_one")
@@ -88,16 +93,18 @@ def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, su
                "condition": cond, "images": len(part)}
         for m in METRICS:
             mean, low, high = paired_bootstrap(part[f"{m}_ours"].to_numpy(), part[f"{m}_base"].to_numpy())
-            rec.update({f"{m}_diff": mean, f"{m}_low": low, f"{m}_high": high, f"{m}_verdict": _verdict(low, high)})
+            rec.update({f"{m}_diff": mean, f"{m}_low": low, f"{m}_high": high,
+                        f"{m}_verdict": _verdict(low, high)})
         records.append(rec)
     return records
 
 
-def significance_frame(metrics_dir: Path, seeds: Sequence[int], groups: Callable[[str], Iterable[str]]) -> pd.DataFrame:
-    """Every comparison (first seed's files when there are several) as one frame."""
-    suffix = "" if len(seeds) <= 1 else f"-s{seeds[0]}"
-    records = [rec for spec, ours, base in comparisons() for rec in compare(spec, ours, base, metrics_dir, suffix,
-                                                                               groups)]
+def significance_frame(metrics_dir: Path, seeds: Sequence[int],
+                       groups: Callable[[str], Iterable[str]]) -> pd.DataFrame:
+    """Every comparison (the first seed's files when there are several) as one frame."""
+    seed = None if len(seeds) <= 1 else seeds[0]
+    records = [rec for spec, ours, base in comparisons()
+               for rec in compare(spec, ours, base, metrics_dir, seed, groups)]
     return pd.DataFrame.from_records(records)
 
 
@@ -115,7 +122,7 @@ def render(frame: pd.DataFrame) -> dict[str, str]:
         lines.append(f"| {r['table']} | {r['ours']} | {r['baseline']} | {r['condition']} | {r['images']} | "
                      + " | ".join(cells) + " |")
     if frame.empty:
-        lines.append("| (no pair of runs with per-image metrics) | | | | | " + " | " * (len(METRICS) - 1) + " |")
+        lines.append("\nNo pair of runs with per-image metrics was found.")
     buf = io.StringIO()
     frame.to_csv(buf, index=False, float_format="%.6g")
     return {"md": "\n".join(lines) + "\n", "csv": buf.getvalue()}
