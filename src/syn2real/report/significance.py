@@ -5,7 +5,9 @@ The tables compare runs by their mean AbsRel over a few dozen test images; on th
 claim of the paper's tables and every step of the Table 4 ablation, this module takes the per-image metrics
 of both runs (the evaluate stage's ``<stem>.tsv``), pairs them by image, and resamples the images: the
 mean of ``baseline - ours`` (positive = ours is better) with its 95 % percentile interval. An interval that
-contains 0 says the two runs are not distinguishable on this test set.
+contains 0 says the two runs are not distinguishable on this test set. It measures the test images' sampling
+noise only, not training noise: two trainings that differ only in float rounding can land further apart
+than these intervals (README "Results"); seeds (`tables.seeds`) measure that.
 """
 
 from __future__ import annotations
@@ -113,7 +115,8 @@ def render(frame: pd.DataFrame) -> dict[str, str]:
     lines = ["# Paired differences between runs (bootstrap over the test images)", "",
              f"Per image, baseline minus ours (positive = ours is better), mean over images and its 95 % interval "
              f"over {RESAMPLES} resamples of the images (seed 0). An interval containing 0: not distinguishable "
-             "on this test set. Raw metric scale.", "",
+             "on this test set. Raw metric scale. This is test-image sampling noise only, not training noise "
+             "(seeds): a narrow interval says the two trained models differ, not that the method would.", "",
              "| Table | Ours | Baseline | Condition | Images | " + " | ".join(HEADERS[m] for m in METRICS) + " |",
              "|---|---|---|---|---|" + "---|" * len(METRICS)]
     for r in frame.to_dict("records"):
