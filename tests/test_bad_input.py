@@ -144,12 +144,8 @@ def test_split_names_a_corrupt_frames_table(world, tmp_path, capsys):
     assert_nothing_left(out)
 
 
-@pytest.mark.parametrize("damage", ["missing", "corrupt", "truncated", "wrong_size"])
-def test_dataset_names_a_bad_image(world, tmp_path, damage):
-    from syn2real.data.dataset import DepthDataset, load_index
-
-    raw, index, val = broken_copy(world, tmp_path)
-    victim = raw / val["image"].iloc[0]
+def damage_image(victim, damage: str):
+    """Break one image file the way a user's disk might: missing, corrupt, truncated or wrong-sized."""
     if damage == "missing":
         victim.unlink()
     elif damage == "corrupt":
@@ -158,6 +154,15 @@ def test_dataset_names_a_bad_image(world, tmp_path, damage):
         victim.write_bytes(victim.read_bytes()[:60])
     else:
         cv2.imwrite(str(victim), np.zeros((10, 20, 3), np.uint8))
+    return victim
+
+
+@pytest.mark.parametrize("damage", ["missing", "corrupt", "truncated", "wrong_size"])
+def test_dataset_names_a_bad_image(world, tmp_path, damage):
+    from syn2real.data.dataset import DepthDataset, load_index
+
+    raw, index, val = broken_copy(world, tmp_path)
+    victim = damage_image(raw / val["image"].iloc[0], damage)
     rows, root = load_index(index, "val")
     data = DepthDataset(rows, root, height=64, width=96, num_scales=1, frame_ids=(0,), train=False)
     data[1]  # an intact row still loads
@@ -170,13 +175,7 @@ def test_dataset_names_a_bad_image(world, tmp_path, damage):
 @pytest.mark.parametrize("damage", ["missing", "corrupt", "wrong_size"])
 def test_evaluate_names_a_bad_image_and_writes_no_metrics(world, tmp_path, capsys, damage):
     raw, index, val = broken_copy(world, tmp_path)
-    victim = raw / val["image"].iloc[2]
-    if damage == "missing":
-        victim.unlink()
-    elif damage == "corrupt":
-        victim.write_bytes(b"this is not a png")
-    else:
-        cv2.imwrite(str(victim), np.zeros((10, 20, 3), np.uint8))
+    victim = damage_image(raw / val["image"].iloc[2], damage)
     out = tmp_path / "metrics" / "m.json"
     msg = error_of(evaluate_argv(world, index, out), capsys)
     assert f"'{victim}'" in msg and "dvc repro" in msg
