@@ -1,6 +1,12 @@
 # The syn2real DAG for DVC. The Snakefile (workflow/rules/*.smk) declares the same stages with the same
 # commands, deps, outs and params keys; tests/test_dag_parity.py fails on any drift. Run lists come from the
 # `dag:` section of params.yaml. Commands and artifacts are described in docs/contracts.md.
+#
+# The stages after `split` read raw frames only through the index, whose meta.json carries the digest of every
+# file of data/raw/<ds> (`raw_sha256`), so data/index/<ds> stands for data/raw/<ds> as their dependency: a
+# changed raw file reruns split and, through the changed index, them. Listing data/raw/<ds> in each of them
+# made a no-op `dvc repro` hash-check 65 000 files; only split and the figure stages, which open data/raw
+# themselves, list it.
 
 stages:
   generate:
@@ -49,7 +55,6 @@ stages:
     do:
       cmd: syn2real pair --dataset ${item} --index data/index/${item} --out data/paired/${item}
       deps:
-        - data/raw/${item}
         - data/index/${item}
         - src/syn2real/augment
         - src/syn2real/stages/pair.py
@@ -67,7 +72,6 @@ stages:
         syn2real train_day --dataset ${item} --index data/index/${item} --out models/${item}/day
         --plots reports/plots/${item}/day.tsv
       deps:
-        - data/raw/${item}
         - data/index/${item}
         - src/syn2real/models
         - src/syn2real/losses
@@ -95,7 +99,6 @@ stages:
         --paired data/paired/${item.dataset} --day models/${item.dataset}/day --out models/${item.dataset}/${item.variant}
         --plots reports/plots/${item.dataset}/${item.variant}.tsv
       deps:
-        - data/raw/${item.dataset}
         - data/index/${item.dataset}
         - data/paired/${item.dataset}
         - models/${item.dataset}/day
@@ -130,7 +133,6 @@ stages:
         --sa models/${item}/${train_ra.init_from} --out data/prior/${item}
         --figure reports/figures/depth_distributions_${item}.png
       deps:
-        - data/raw/${item}
         - data/index/${item}
         - models/${item}/day
         - models/${item}/${train_ra.init_from}
@@ -191,7 +193,6 @@ stages:
         --prior data/prior/${item.dataset}/dist_day.tsv --out models/${item.dataset}/${item.variant}
         --plots reports/plots/${item.dataset}/${item.variant}.tsv
       deps:
-        - data/raw/${item.dataset}
         - data/index/${item.dataset}
         - models/${item.dataset}/day
         - models/${item.dataset}/${train_ra.init_from}
@@ -233,7 +234,6 @@ stages:
         syn2real evaluate --test ${item.test} --split ${item.split} --weights models/${item.models}/${item.run}
         --frames ${item.frames} --out reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.json
       deps:
-        - data/raw/${item.test}
         - data/index/${item.test}
         - models/${item.models}/${item.run}
         - src/syn2real/evaluation
@@ -256,6 +256,176 @@ stages:
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.tsv
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.samples.npz
 
+  # Seed replicates (dag.replicates): the chain day -> SA -> prior -> RA -> evaluate again with --seed, under
+  # models/<ds>/<run>-s<seed>. With `seeds: []` these matrices are empty and no such stage exists.
+  train_day_seed:
+    matrix:
+      dataset: ${dag.replicates.datasets}
+      seed: ${dag.replicates.seeds}
+    cmd: >-
+      syn2real train_day --dataset ${item.dataset} --index data/index/${item.dataset}
+      --out models/${item.dataset}/day-s${item.seed} --plots reports/plots/${item.dataset}/day-s${item.seed}.tsv
+      --seed ${item.seed}
+    deps:
+      - data/index/${item.dataset}
+      - src/syn2real/models
+      - src/syn2real/losses
+      - src/syn2real/train
+      - src/syn2real/data
+      - src/syn2real/geometry.py
+      - src/syn2real/stages/train_day.py
+    params:
+      - model
+      - train
+      - train_day
+      - data
+    outs:
+      - models/${item.dataset}/day-s${item.seed}
+    plots:
+      - reports/plots/${item.dataset}/day-s${item.seed}.tsv:
+          cache: false
+          x: step
+
+  train_sa_seed:
+    matrix:
+      dataset: ${dag.replicates.datasets}
+      variant: ${dag.replicates.sa_variants}
+      seed: ${dag.replicates.seeds}
+    cmd: >-
+      syn2real train_sa --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
+      --paired data/paired/${item.dataset} --day models/${item.dataset}/day-s${item.seed}
+      --out models/${item.dataset}/${item.variant}-s${item.seed}
+      --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
+    deps:
+      - data/index/${item.dataset}
+      - data/paired/${item.dataset}
+      - models/${item.dataset}/day-s${item.seed}
+      - src/syn2real/models
+      - src/syn2real/losses
+      - src/syn2real/train
+      - src/syn2real/data
+      - src/syn2real/geometry.py
+      - src/syn2real/stages/train_sa.py
+    params:
+      - model
+      - train
+      - data
+      - train_sa.epochs
+      - train_sa.mix
+      - train_sa.cv_edge_mask
+      - train_sa.static_camera_p
+      - train_sa.zero_pose_p
+      - train_sa.variants.${item.variant}
+    outs:
+      - models/${item.dataset}/${item.variant}-s${item.seed}
+    plots:
+      - reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv:
+          cache: false
+          x: step
+
+  prior_seed:
+    matrix:
+      dataset: ${dag.replicates.datasets}
+      seed: ${dag.replicates.seeds}
+    cmd: >-
+      syn2real prior --dataset ${item.dataset} --index data/index/${item.dataset}
+      --day models/${item.dataset}/day-s${item.seed} --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
+      --out data/prior/${item.dataset}-s${item.seed}
+      --figure reports/figures/depth_distributions_${item.dataset}-s${item.seed}.png
+    deps:
+      - data/index/${item.dataset}
+      - models/${item.dataset}/day-s${item.seed}
+      - models/${item.dataset}/${train_ra.init_from}-s${item.seed}
+      - src/syn2real/losses
+      - src/syn2real/stages/prior.py
+    params:
+      - prior
+      - data
+      - model
+      - train.precision
+    outs:
+      - data/prior/${item.dataset}-s${item.seed}
+      - reports/figures/depth_distributions_${item.dataset}-s${item.seed}.png
+
+  train_ra_seed:
+    matrix:
+      dataset: ${dag.replicates.datasets}
+      variant: ${dag.replicates.ra_variants}
+      seed: ${dag.replicates.seeds}
+    cmd: >-
+      syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
+      --day models/${item.dataset}/day-s${item.seed} --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
+      --prior data/prior/${item.dataset}-s${item.seed}/dist_day.tsv
+      --out models/${item.dataset}/${item.variant}-s${item.seed}
+      --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
+    deps:
+      - data/index/${item.dataset}
+      - models/${item.dataset}/day-s${item.seed}
+      - models/${item.dataset}/${train_ra.init_from}-s${item.seed}
+      - data/prior/${item.dataset}-s${item.seed}
+      - src/syn2real/models
+      - src/syn2real/losses
+      - src/syn2real/train
+      - src/syn2real/data
+      - src/syn2real/geometry.py
+      - src/syn2real/stages/train_ra.py
+    params:
+      - model
+      - train
+      - data
+      - train_ra.epochs
+      - train_ra.init_from
+      - train_ra.beta
+      - train_ra.epsilon
+      - train_ra.denominator
+      - train_ra.kl_weight
+      - train_ra.kl_direction
+      - train_ra.gan_weight
+      - train_ra.static_camera_p
+      - train_ra.zero_pose_p
+      - train_ra.variants.${item.variant}
+      - train_sa.cv_edge_mask
+      - prior
+    outs:
+      - models/${item.dataset}/${item.variant}-s${item.seed}
+    plots:
+      - reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv:
+          cache: false
+          x: step
+
+  evaluate_seed:
+    matrix:
+      dataset: ${dag.replicates.datasets}
+      run: ${dag.replicates.runs}
+      frames: ${dag.replicates.frames}
+      seed: ${dag.replicates.seeds}
+    cmd: >-
+      syn2real evaluate --test ${item.dataset} --split default --weights models/${item.dataset}/${item.run}-s${item.seed}
+      --frames ${item.frames} --out reports/metrics/${item.dataset}/${item.dataset}-${item.run}-${item.frames}-s${item.seed}.json
+    deps:
+      - data/index/${item.dataset}
+      - models/${item.dataset}/${item.run}-s${item.seed}
+      - src/syn2real/evaluation
+      - src/syn2real/stages/evaluate.py
+    params:
+      - evaluate.min_depth
+      - evaluate.caps.${item.dataset}
+      - evaluate.clamp_max
+      - evaluate.protocols.${item.dataset}
+      - evaluate.batch_size
+      - evaluate.precision
+      - evaluate.channels_last
+      - evaluate.figure_samples
+      - data.height
+      - data.width
+      - dag.baselines.${item.dataset}
+    metrics:
+      - reports/metrics/${item.dataset}/${item.dataset}-${item.run}-${item.frames}-s${item.seed}.json:
+          cache: false
+    outs:
+      - reports/metrics/${item.dataset}/${item.dataset}-${item.run}-${item.frames}-s${item.seed}.tsv
+      - reports/metrics/${item.dataset}/${item.dataset}-${item.run}-${item.frames}-s${item.seed}.samples.npz
+
   baselines:
     foreach: ${dag.baselines}
     do:
@@ -267,7 +437,6 @@ stages:
           syn2real evaluate --test ${key} --split ${item} --baseline untrained --frames multi
           --out reports/metrics/${key}/${key}-untrained-multi.json
       deps:
-        - data/raw/${key}
         - data/index/${key}
         - src/syn2real/evaluation
         - src/syn2real/models
@@ -306,6 +475,7 @@ stages:
       - tables
       - dag
       - data.source
+      - train.seed
     outs:
       - reports/tables
       - reports/figures/qualitative.png

@@ -25,9 +25,21 @@ dag:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
     nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan}
     robotcar-ra-full: {dataset: robotcar, variant: ra-full}
-  # Reference predictors evaluated per dataset on this split (stage baselines): a constant depth (the train
-  # split's median GT) and the untrained network, so "it learned" is a measured statement.
+  # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
+  # train split's median GT, and the untrained network, so "it learned" is a measured statement) and the seed
+  # replicates are evaluated on it.
   baselines: {nuscenes: val, robotcar: test}
+  # Seed replicates: every seed listed here retrains the chain day -> SA -> prior -> RA for the lists below
+  # under models/<ds>/<run>-s<seed> and evaluates it (stages *_seed); the tables then print mean +- sample
+  # std over train.seed (the plain-named runs) and these seeds. Empty: one seed and no replicate stage at
+  # all, so adding seeds later reruns nothing that already ran. Cost: ~18 min of this 2-core CPU per seed.
+  replicates:
+    seeds: []                  # extra training seeds, e.g. [2, 3] (distinct from train.seed)
+    datasets: [nuscenes]       # datasets whose chain is replicated (each needs its split in dag.baselines)
+    sa_variants: [sa-ld, sa-feat, sa-cv]     # must include train_ra.init_from when ra_variants is not empty
+    ra_variants: [ra-plain, ra-cr, ra-full]  # the Table 4 rows
+    runs: [day, sa-ld, sa-feat, sa-cv, ra-plain, ra-cr, ra-full]  # evaluated per seed: day and the above
+    frames: [multi]            # evaluation modes per seed: single | multi | mono
   # Evaluations: <test>-<models>-<run>-<frames>; frames = single (both inputs the same frame) | multi (-1, 0)
   # | mono (the mono teacher network). Test sets: nuscenes val, robotcar test, drivingstereo test (zero-shot).
   evals:
@@ -232,4 +244,4 @@ evaluate:
 
 # Stage `tables`: the paper's tables from our metrics, with the published numbers beside them.
 tables:
-  seeds: [1]                   # training seeds aggregated as mean +- std (one seed: plain values)
+  bootstrap_resamples: 10000   # paired-bootstrap resamples of the test images (significance.md)

@@ -6,6 +6,12 @@ dag:
   train_datasets: [robotcar]                  # only RobotCar is trained in this profile
   datasets: [robotcar]                        # day (2014-12-09) and night (2014-12-16) traversals
   baselines: {robotcar: test}                 # constant and untrained reference predictors on the test split
+  replicates:                                 # seed replicates (dag.replicates.seeds) of the Table 2 runs
+    datasets: [robotcar]
+    sa_variants: [sa-ld, sa-cv]
+    ra_variants: [ra-full]
+    runs: [day, sa-ld, sa-cv, ra-full]
+    frames: [single]                          # RobotCar is evaluated single-frame (Table 2)
   sa_runs:                                    # the paper's RobotCar SA variants
     robotcar-sa-ld: {dataset: robotcar, variant: sa-ld}
     robotcar-sa-cv: {dataset: robotcar, variant: sa-cv}

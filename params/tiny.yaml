@@ -9,6 +9,12 @@ dag:
   ra_runs:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
   baselines: {nuscenes: val}
+  replicates:
+    datasets: [nuscenes]
+    sa_variants: [sa-cv]
+    ra_variants: [ra-full]
+    runs: [day, ra-full]
+    frames: [multi]
   evals:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
     nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}

@@ -70,6 +70,28 @@ def test_run_tables_reference_defined_variants(raw):
         validate_all(bad)
 
 
+@pytest.mark.parametrize("override,needle", [
+    ({"seeds": [1]}, "must not repeat train.seed"),
+    ({"seeds": [2, 2]}, "must be distinct"),
+    ({"datasets": ["drivingstereo"]}, "need an evaluation split in dag.baselines"),
+    ({"sa_variants": ["sa-xx"]}, "'dag.replicates.sa_variants' names 'sa-xx'"),
+    ({"sa_variants": ["sa-ld"], "runs": ["day"]}, "must include train_ra.init_from = 'sa-cv'"),
+    ({"runs": ["day", "ra-gan"]}, "'dag.replicates.runs' names 'ra-gan'"),
+    ({"frames": ["both"]}, r"'dag.replicates.frames\[0\]' = 'both' is not allowed"),
+])
+def test_seed_replicates_are_checked(raw, override, needle):
+    bad = copy.deepcopy(raw)
+    bad["dag"]["replicates"].update(override)
+    with pytest.raises(ParamsError, match=needle):
+        validate_all(bad)
+
+
+def test_seed_replicates_parse(raw):
+    good = copy.deepcopy(raw)
+    good["dag"]["replicates"]["seeds"] = [2, 3]
+    assert raw["train"]["seed"] == 1 and validate_all(good)["dag"].replicates.seeds == (2, 3)
+
+
 def test_deep_merge_replaces_run_tables_but_merges_sections():
     base = {"dag": {"evals": {"a": 1, "b": 2}, "datasets": ["x"]}, "train": {"lr": 1, "seed": 2}}
     merged = deep_merge(base, {"dag": {"evals": {"c": 3}}, "train": {"lr": 5}})

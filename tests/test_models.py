@@ -151,6 +151,18 @@ def test_static_camera_replaces_lookup(model):
     torch.testing.assert_close(a[("disp", 0)], b[("disp", 0)])
 
 
+def test_single_frame_reuses_the_current_features_exactly(model):
+    """Single-frame inference passes the current frame as its own lookup; reusing its features (same
+    object) must equal encoding the lookup again (a copy)."""
+    img = torch.rand(2, 3, H, W)
+    K, T = _K(2), _pose(2)
+    with torch.no_grad():
+        reused = model.forward_multi(img, img, T, K, torch.linalg.inv(K))
+        encoded = model.forward_multi(img, img.clone(), T, K, torch.linalg.inv(K))
+    for key in (("disp", 0), "cost_volume"):
+        torch.testing.assert_close(reused[key], encoded[key], atol=0, rtol=0)
+
+
 # ---------------------------------------------------------------------------------------------- networks
 
 def test_output_shapes_and_gradients():
@@ -333,11 +345,18 @@ def test_build_model_rejects_bad_size():
         build_model(dataclasses.replace(_params(), min_depth_bin=90.0), 64, 96, with_mono=False)
 
 
-def test_reflect_pad_equals_torch():
-    from syn2real.models.decoders import reflect_pad1
+def test_conv3x3_is_reflection_padded():
+    """monodepth2's Conv3x3: border rows/columns mirrored (without the edge), not zero-padded."""
+    from syn2real.models.decoders import Conv3x3
 
+    conv = Conv3x3(3, 4)
     x = torch.rand(2, 3, 5, 7)
-    torch.testing.assert_close(reflect_pad1(x), F.pad(x, (1, 1, 1, 1), mode="reflect"), atol=0, rtol=0)
+    mirrored = torch.cat([x[..., 1:2, :], x, x[..., -2:-1, :]], -2)
+    mirrored = torch.cat([mirrored[..., 1:2], mirrored, mirrored[..., -2:-1]], -1)
+    expected = F.conv2d(mirrored, conv.conv.weight, conv.conv.bias)
+    torch.testing.assert_close(conv(x), expected, atol=1e-6, rtol=1e-6)
+    assert not torch.allclose(conv(x), F.conv2d(x, conv.conv.weight, conv.conv.bias, padding=1))
+    assert set(conv.state_dict()) == {"conv.weight", "conv.bias"}  # Manydepth's key names
 
 
 def test_chunked_sweep_equals_single_pass(monkeypatch):

@@ -140,3 +140,28 @@ def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
     dry = run(["snakemake", "--cores", "2", "-n", "--config", "train_ra={beta: 5.0}"], smk_root)
     rows = dict(re.findall(r"^(\w+)\s+(\d+)$", dry, flags=re.M))
     assert rows.get("train_ra") == "1" and "train_day" not in rows and "train_sa" not in rows
+
+
+def test_seed_replicates_rerun_nothing_that_ran_and_give_mean_and_std(runs):
+    """Adding a seed (dag.replicates.seeds) makes only the replicate chain and the tables stale, in both
+    runners; after `dvc repro` the tables print mean ± std over train.seed and the replicate."""
+    dvc_root, smk_root, _, _ = runs
+    for root in (dvc_root, smk_root):
+        run(["syn2real", "params", "use", "--set", "dag.replicates.seeds=[7]"], root)
+    replicate = {"train_day_seed@nuscenes-7", "train_sa_seed@nuscenes-sa-cv-7", "prior_seed@nuscenes-7",
+                 "train_ra_seed@nuscenes-ra-full-7", "evaluate_seed@nuscenes-day-multi-7",
+                 "evaluate_seed@nuscenes-ra-full-multi-7"}
+    assert stale_dvc_stages(dvc_root) == replicate | {"tables"}
+    planned = stale_snakemake_rules(smk_root)
+    assert {r: planned.get(r) for r in ("train_day_seed", "train_sa_seed", "prior_seed", "train_ra_seed",
+                                        "evaluate_seed", "train_day", "train_sa")} == {
+        "train_day_seed": 1, "train_sa_seed": 1, "prior_seed": 1, "train_ra_seed": 1, "evaluate_seed": 2,
+        "train_day": None, "train_sa": None}
+    log = run(["dvc", "repro"], dvc_root)
+    assert set(re.findall(r"Running stage '([^']+)'", log)) == replicate | {"tables"}
+    weights = dvc_root / "models/nuscenes"
+    assert (weights / "day-s7/depth.pth").read_bytes() != (weights / "day/depth.pth").read_bytes()
+    table1 = (dvc_root / "reports/tables/table1.md").read_text()
+    assert "sample std over up to 2 training seeds" in table1
+    row = next(line for line in table1.splitlines() if line.startswith("| Manydepth (day model), multi |"))
+    assert row.count("±") == 12, row  # 3 conditions x 4 metrics, each mean ± std over the two seeds

@@ -90,12 +90,12 @@ def test_compare_refuses_runs_evaluated_on_different_images(tmp_path):
 
 
 def test_missing_runs_are_skipped_and_the_stage_writes_both_files(tmp_path):
-    assert significance_frame(tmp_path, (1,), condition_groups).empty
-    assert "No pair of runs" in render(significance_frame(tmp_path, (1,), condition_groups))["md"]
+    assert significance_frame(tmp_path, condition_groups).empty
+    assert "No pair of runs" in render(significance_frame(tmp_path, condition_groups))["md"]
     conditions = ["night", "rain"] * 5
     _per_image(tmp_path / "metrics", "nuscenes-sa-ld-multi", np.full(10, 0.3), conditions)
     _per_image(tmp_path / "metrics", "nuscenes-sa-feat-multi", np.full(10, 0.2), conditions)
-    tables_stage.write_tables(tmp_path / "metrics", tmp_path / "tables", (1,), "procedural")
+    tables_stage.write_tables(tmp_path / "metrics", tmp_path / "tables", (), "procedural", 1000)
     md = (tmp_path / "tables" / "significance.md").read_text()
     assert "| table4 | SA+L_feat | SA | night | 5 | +0.1000 [+0.1000, +0.1000] ours better" in md
     csv = pd.read_csv(tmp_path / "tables" / "significance.csv")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -117,6 +118,26 @@ def test_cli_writes_index_folder(raw, tmp_path, capsys):
         assert sum(meta["counts"][split].values()) == len(df)
         assert all((raw / p).is_file() for p in df["image"])
     assert "total" in capsys.readouterr().out
+
+
+def test_index_changes_with_any_raw_byte(raw, tmp_path):
+    """meta.json's raw digest is what makes data/index/<ds> stand for data/raw/<ds> in the DAG: one changed
+    byte of any raw file (here a depth map the index does not name directly) changes it; Snakemake's
+    timestamp file does not."""
+    copy = tmp_path / "raw"
+    shutil.copytree(raw, copy)
+    digest = split_stage.raw_digest(copy)
+    assert digest == split_stage.raw_digest(raw)
+    (copy / ".snakemake_timestamp").write_text("")
+    assert split_stage.raw_digest(copy) == digest
+    victim = sorted((copy / "depth").rglob("*.png"))[-1]
+    data = bytearray(victim.read_bytes())
+    data[-5] ^= 1
+    victim.write_bytes(bytes(data))
+    assert split_stage.raw_digest(copy) != digest
+    out = tmp_path / "index"
+    split_stage.main(["--dataset", "nuscenes", "--raw", str(copy), "--out", str(out), "--params", str(PARAMS)])
+    assert json.loads((out / "meta.json").read_text())["raw_sha256"] == split_stage.raw_digest(copy)
 
 
 def test_cli_errors_name_the_path(raw, tmp_path):

@@ -38,7 +38,7 @@ def test_bold_best_underline_second_and_not_run(tmp_path):
     _write(tmp_path, "nuscenes-sa-ld-multi", _metrics(0.30, 9.0, a1=0.70))
     _write(tmp_path, "nuscenes-sa-cv-multi", _metrics(0.20, 8.0, a1=0.75))
     _write(tmp_path, "nuscenes-ra-full-multi", _metrics(0.10, 7.0, a1=0.80))
-    out = build_table(T4, tmp_path, seeds=(1,))
+    out = build_table(T4, tmp_path)
     ours = out["md"].split("Published in the paper")[0]
     md = {line.split(" | ")[0].strip("| "): line for line in ours.splitlines() if line.startswith("| SA")}
     assert "**0.1000**" in md["SA+L_cv+RA+CR+L_KL"] and "**80.00**" in md["SA+L_cv+RA+CR+L_KL"]
@@ -52,8 +52,8 @@ def test_bold_best_underline_second_and_not_run(tmp_path):
 
 def test_our_block_names_the_data_it_ran_on(tmp_path):
     _write(tmp_path, "nuscenes-sa-ld-multi", _metrics(0.30, 9.0, a1=0.70))
-    embedded = build_table(T4, tmp_path, seeds=(1,))
-    real = build_table(T4, tmp_path, seeds=(1,), source="real")
+    embedded = build_table(T4, tmp_path)
+    real = build_table(T4, tmp_path, source="real")
     assert "embedded procedural world" in embedded["md"] and "data.roots" not in embedded["md"]
     assert "real datasets of data.roots" in real["md"] and "embedded procedural world" not in real["md"]
     assert "real datasets of data.roots" in real["tex"]
@@ -62,7 +62,7 @@ def test_our_block_names_the_data_it_ran_on(tmp_path):
 
 def test_published_block_marks_its_own_best():
     spec = T4
-    out = build_table(spec, Path("/nonexistent"), seeds=(1,))
+    out = build_table(spec, Path("/nonexistent"))
     pub = out["md"].split("Published in the paper")[1]
     # night AbsRel: best 0.1713 (full), second 0.1743 (CR); published rows never hold "not run"
     assert "**0.1713**" in pub and "<u>0.1743</u>" in pub and "not run" not in pub.split("## Relative")[0]
@@ -71,7 +71,7 @@ def test_published_block_marks_its_own_best():
 def test_improvement_percentage_by_hand(tmp_path):
     _write(tmp_path, "nuscenes-sa-ld-multi", _metrics(0.20, 10.0, a1=0.50))
     _write(tmp_path, "nuscenes-ra-full-multi", _metrics(0.15, 9.0, a1=0.60))
-    block = our_block(T4, tmp_path, seeds=(1,))
+    block = our_block(T4, tmp_path)
     rows = {r.label: r.values for r in block.rows}
     ours, base = rows["SA+L_cv+RA+CR+L_KL"], rows["SA"]
     assert relative_improvement(ours, base, ("night", "rain"), "abs_rel") == pytest.approx(25.0)
@@ -81,12 +81,12 @@ def test_improvement_percentage_by_hand(tmp_path):
     a = {"night": {"abs_rel": Stat(0.1)}, "rain": {"abs_rel": Stat(0.3)}}
     b = {"night": {"abs_rel": Stat(0.2)}, "rain": {"abs_rel": Stat(0.3)}}
     assert relative_improvement(a, b, ("night", "rain"), "abs_rel") == pytest.approx(25.0)
-    md = build_table(T4, tmp_path, seeds=(1,))["md"]
+    md = build_table(T4, tmp_path)["md"]
     assert "+25.0 %" in md
 
 
 def test_published_claim_matches_paper_numbers():
-    md = build_table(T4, Path("/nonexistent"), seeds=(1,))["md"]
+    md = build_table(T4, Path("/nonexistent"))["md"]
     night = (0.1865 - 0.1713) / 0.1865
     rain = (0.1310 - 0.1266) / 0.1310
     expected = f"{100 * (night + rain) / 2:+.1f} %"
@@ -95,12 +95,19 @@ def test_published_claim_matches_paper_numbers():
 
 
 def test_seeds_mean_and_std(tmp_path):
-    _write(tmp_path, "nuscenes-sa-ld-multi-s1", _metrics(0.10, 8.0))
+    """train.seed's plain-named run plus its -s<seed> replicates; a row without replicates stays one seed."""
+    _write(tmp_path, "nuscenes-sa-ld-multi", _metrics(0.10, 8.0))
     _write(tmp_path, "nuscenes-sa-ld-multi-s2", _metrics(0.20, 8.0))
-    block = our_block(T4, tmp_path, seeds=(1, 2))
+    _write(tmp_path, "nuscenes-sa-cv-multi", _metrics(0.30, 8.0))
+    block = our_block(T4, tmp_path, replicate_seeds=(2,))
     stat = next(r for r in block.rows if r.label == "SA").values["night"]["abs_rel"]
     assert stat.mean == pytest.approx(0.15) and stat.std == pytest.approx(np.std([0.1, 0.2], ddof=1))
-    assert "0.1500 ± 0.0707" in build_table(T4, tmp_path, seeds=(1, 2))["md"]
+    assert stat.n == 2
+    single = next(r for r in block.rows if r.label == "SA+L_cv").values["night"]["abs_rel"]
+    assert (single.mean, single.std, single.n) == (pytest.approx(0.30), None, 1)
+    md = build_table(T4, tmp_path, replicate_seeds=(2,))["md"]
+    assert "0.1500 ± 0.0707" in md and "sample std over up to 2 training seeds" in md
+    assert "training seeds" not in build_table(T4, tmp_path)["md"]  # replicates not asked for: one seed
 
 
 def test_rank_ties_share_best():

@@ -56,6 +56,17 @@ class EvalSpec:
 
 
 @dataclasses.dataclass(frozen=True)
+class ReplicateParams:
+    """Seed replicates of the training chain (stages *_seed); `seeds` empty: none exist."""
+    seeds: tuple[int, ...]
+    datasets: tuple[str, ...]
+    sa_variants: tuple[str, ...]
+    ra_variants: tuple[str, ...]
+    runs: tuple[str, ...]
+    frames: tuple[Literal["single", "multi", "mono"], ...]
+
+
+@dataclasses.dataclass(frozen=True)
 class DagParams:
     train_datasets: tuple[str, ...]
     datasets: tuple[str, ...]
@@ -63,6 +74,7 @@ class DagParams:
     ra_runs: dict[str, RunSpec]
     evals: dict[str, EvalSpec]
     baselines: dict[str, str]
+    replicates: ReplicateParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -235,7 +247,7 @@ class EvaluateParams:
 
 @dataclasses.dataclass(frozen=True)
 class TablesParams:
-    seeds: tuple[int, ...]
+    bootstrap_resamples: int = spec(ge=100)
 
 
 SECTIONS: dict[str, type] = {
@@ -399,6 +411,29 @@ def _cross_checks(p: Mapping[str, Any]) -> None:
     for ds in p["dag"].datasets:
         if ds not in DATASETS:
             raise ParamsError(f"params key 'dag.datasets' names {ds!r}; choose from {list(DATASETS)}.")
+    _check_replicates(p)
+
+
+def _check_replicates(p: Mapping[str, Any]) -> None:
+    """Replicate lists name trained things, seeds are new, and every evaluated run is replicated."""
+    rep, key = p["dag"].replicates, "params key 'dag.replicates"
+    choices = {"datasets": tuple(p["dag"].baselines), "sa_variants": tuple(p["train_sa"].variants),
+               "ra_variants": tuple(p["train_ra"].variants),
+               "runs": ("day", *rep.sa_variants, *rep.ra_variants)}
+    for field, allowed in choices.items():
+        for name in getattr(rep, field):
+            if name not in allowed:
+                raise ParamsError(f"{key}.{field}' names {name!r}; choose from {list(allowed)}"
+                                  + (" (datasets need an evaluation split in dag.baselines)." if field == "datasets"
+                                     else " (runs: day and the replicated SA/RA variants)." if field == "runs"
+                                     else "."))
+    if rep.ra_variants and p["train_ra"].init_from not in rep.sa_variants:
+        raise ParamsError(f"{key}.sa_variants' must include train_ra.init_from = {p['train_ra'].init_from!r}: "
+                          f"the replicated RA variants start from its replicate.")
+    train_seed = p["train"].seed
+    if train_seed in rep.seeds or len(set(rep.seeds)) != len(rep.seeds):
+        raise ParamsError(f"{key}.seeds' = {list(rep.seeds)} must be distinct and must not repeat train.seed "
+                          f"= {train_seed} (that seed is the first replicate already, under the plain names).")
 
 
 def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:

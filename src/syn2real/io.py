@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import hashlib
 import json
 import os
 import re
@@ -111,3 +112,16 @@ def write_json(path: str | Path, obj: Any) -> None:
 def write_bytes(path: str | Path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
+
+
+def tree_digest(*paths: str | Path, skip: frozenset[str] = frozenset()) -> str:
+    """SHA-256 of the files under `paths` (a file stands for itself): relative names and bytes, in sorted
+    order, leaving out files named in `skip`. Equal digests mean equal contents."""
+    h = hashlib.sha256()
+    for path in map(Path, paths):
+        files = sorted(f for f in path.rglob("*") if f.is_file()) if path.is_dir() else [path]
+        for f in files:
+            if f.name not in skip:
+                h.update(str(f.relative_to(path) if path.is_dir() else f.name).encode() + b"\0")
+                h.update(f.read_bytes())
+    return h.hexdigest()

@@ -31,8 +31,9 @@ TRACKED = {
                   "evaluate.protocols.{dataset}", "evaluate.batch_size", "evaluate.precision",
                   "evaluate.channels_last", "evaluate.figure_samples", "data.height", "data.width", "model",
                   "train.seed"],
-    "tables": ["tables", "dag", "data.source"],
+    "tables": ["tables", "dag", "data.source", "train.seed"],
 }
+TRACKED["evaluate_seed"] = [k.replace("{test}", "{dataset}") for k in TRACKED["evaluate"]] + ["dag.baselines.{dataset}"]
 
 
 def lookup_key(dotted):

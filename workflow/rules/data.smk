@@ -52,7 +52,6 @@ rule split:
 rule pair:
     message: "Synthetic adverse images (Phi_aug) for {wildcards.dataset}"
     input:
-        raw="data/raw/{dataset}",
         index="data/index/{dataset}",
         code=["src/syn2real/augment", "src/syn2real/stages/pair.py"],
     output:

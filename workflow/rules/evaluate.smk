@@ -11,7 +11,6 @@ def eval_outputs(ev):
 rule evaluate:
     message: "Evaluate {wildcards.models}/{wildcards.run} ({wildcards.frames}) on {wildcards.test}"
     input:
-        raw="data/raw/{test}",
         index="data/index/{test}",
         weights="models/{models}/{run}",
         code=["src/syn2real/evaluation", "src/syn2real/stages/evaluate.py"],
@@ -42,7 +41,6 @@ def baseline_outputs(dataset):
 rule baselines:
     message: "Reference predictors (constant, untrained) on {wildcards.dataset}"
     input:
-        raw="data/raw/{dataset}",
         index="data/index/{dataset}",
         code=["src/syn2real/evaluation", "src/syn2real/models", "src/syn2real/stages/evaluate.py"],
     output:
@@ -73,6 +71,7 @@ rule tables:
         metrics=[path for ev in EVALS.values() for path in eval_outputs(ev)],
         gaps=expand("reports/metrics/{dataset}/gap.json", dataset=RUNS["train_datasets"]),
         baselines=[path for ds in RUNS["baselines"] for path in baseline_outputs(ds)],
+        replicates=replicate_eval_outputs(),
         code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
     output:
         tables=report(directory("reports/tables"), patterns=["{name}.csv"], caption="../report/tables.rst",

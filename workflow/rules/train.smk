@@ -8,7 +8,6 @@ TRAIN_CODE = ["src/syn2real/models", "src/syn2real/losses", "src/syn2real/train"
 rule train_day:
     message: "Daytime Manydepth model on {wildcards.dataset}"
     input:
-        raw="data/raw/{dataset}",
         index="data/index/{dataset}",
         code=TRAIN_CODE + ["src/syn2real/stages/train_day.py"],
     output:
@@ -31,7 +30,6 @@ rule train_day:
 rule train_sa:
     message: "Synthetic adaptation {wildcards.variant} on {wildcards.dataset}"
     input:
-        raw="data/raw/{dataset}",
         index="data/index/{dataset}",
         paired="data/paired/{dataset}",
         day="models/{dataset}/day",
@@ -57,7 +55,6 @@ rule train_sa:
 rule prior:
     message: "Daytime depth distribution for {wildcards.dataset}"
     input:
-        raw="data/raw/{dataset}",
         index="data/index/{dataset}",
         day="models/{dataset}/day",
         sa="models/{dataset}/" + INIT_FROM,
@@ -81,7 +78,6 @@ rule prior:
 rule train_ra:
     message: "Real adaptation {wildcards.variant} on {wildcards.dataset}"
     input:
-        raw="data/raw/{dataset}",
         index="data/index/{dataset}",
         day="models/{dataset}/day",
         sa="models/{dataset}/" + INIT_FROM,

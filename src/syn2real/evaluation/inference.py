@@ -15,7 +15,7 @@ from typing import Any, Iterable, Literal, Mapping, Protocol
 import torch
 
 from syn2real.evaluation.aggregate import MEDIAN_SUFFIX
-from syn2real.evaluation.metrics import evaluate_batch, weatherdepth_settings
+from syn2real.evaluation.metrics import evaluate_batch, score_pixels, valid_pixels, weatherdepth_settings
 
 Frames = Literal["single", "multi", "mono"]
 FRAMES: tuple[str, ...] = ("single", "multi", "mono")
@@ -79,10 +79,10 @@ def score_batch(gt: torch.Tensor, pred: torch.Tensor, protocol: EvalProtocol) ->
     if protocol.name == "weatherdepth":
         scored, raw = evaluate_batch(gt, pred, **weatherdepth_settings())
         med = raw
-    else:
-        kw = dict(min_depth=protocol.min_depth, cap=protocol.cap, clamp_max=protocol.clamp_max)
-        scored, raw = evaluate_batch(gt, pred, median_scaling=False, **kw)
-        med = evaluate_batch(gt, pred, median_scaling=True, **kw)[1]
+    else:  # one upsampling and one valid-pixel selection for both scorings
+        px = valid_pixels(gt, pred, protocol.min_depth, protocol.cap)
+        scored, raw = score_pixels(px, protocol.min_depth, protocol.clamp_max, median_scaling=False)
+        med = score_pixels(px, protocol.min_depth, protocol.clamp_max, median_scaling=True)[1]
     raw_l = {k: v.tolist() for k, v in raw.items()}
     med_l = {k + MEDIAN_SUFFIX: v.tolist() for k, v in med.items()}
     return [{**{k: v[i] for k, v in raw_l.items()}, **{k: v[i] for k, v in med_l.items()}} if ok else None

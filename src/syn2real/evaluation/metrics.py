@@ -10,6 +10,8 @@ over pixels. The cap and the clamp differ on purpose on RobotCar (GT < 50 m scor
 
 from __future__ import annotations
 
+import dataclasses
+
 import torch
 import torch.nn.functional as F
 
@@ -20,27 +22,27 @@ WEATHERDEPTH_MIN_DEPTH = 1e-3
 WEATHERDEPTH_MAX_DEPTH = 80.0
 
 
-def masked_depth_metrics(gt: torch.Tensor, pred: torch.Tensor, mask: torch.Tensor) -> dict[str, torch.Tensor]:
-    """The seven standard depth metrics per row over the pixels where ``mask`` holds (the one definition).
+def segment_depth_metrics(gt: torch.Tensor, pred: torch.Tensor, rows: torch.Tensor,
+                          num_rows: int) -> dict[str, torch.Tensor]:
+    """The seven standard depth metrics per image over its valid pixels (the one definition).
 
     Args:
-        gt: ground-truth depth, shape (B, N), metres.
-        pred: predicted depth, shape (B, N), metres, > 0 where ``mask``.
-        mask: bool, shape (B, N); rows without a valid pixel give NaN.
+        gt: ground-truth depth of the valid pixels of all images, shape (P,), metres, > 0.
+        pred: predicted depth of the same pixels, shape (P,), metres, > 0.
+        rows: image of each pixel, shape (P,), int64 in [0, num_rows).
+        num_rows: number of images B; an image without a pixel gives NaN.
 
     Returns:
         ``abs_rel`` = mean(|gt-pred|/gt), ``sq_rel`` = mean((gt-pred)^2/gt), ``rmse`` = sqrt(mean((gt-pred)^2)),
         ``rmse_log`` = sqrt(mean((ln gt - ln pred)^2)), ``a1/a2/a3`` = fraction with
         max(gt/pred, pred/gt) < 1.25, 1.25^2, 1.25^3; each of shape (B,), float64.
     """
-    # float64 so values do not depend on the inference dtype (bf16 runs); masked-out pixels set to 1 so no
-    # division by a zero (invalid) GT can produce NaN before they are dropped.
-    gt = torch.where(mask, gt.double(), 1.0)
-    pred = torch.where(mask, pred.double(), 1.0)
-    count = mask.sum(1)
+    # float64 so values do not depend on the inference dtype (bf16 runs)
+    gt, pred = gt.double(), pred.double()
+    count = torch.zeros(num_rows, dtype=torch.float64, device=gt.device).index_add_(0, rows, torch.ones_like(gt))
 
     def mean(x: torch.Tensor) -> torch.Tensor:
-        return torch.where(mask, x, 0.0).sum(1) / count
+        return torch.zeros_like(count).index_add_(0, rows, x) / count
 
     thresh = torch.maximum(gt / pred, pred / gt)
     diff = gt - pred
@@ -56,7 +58,7 @@ def masked_depth_metrics(gt: torch.Tensor, pred: torch.Tensor, mask: torch.Tenso
 
 
 def compute_depth_metrics(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, float]:
-    """The seven standard depth metrics on matching valid pixels (see :func:`masked_depth_metrics`).
+    """The seven standard depth metrics on matching valid pixels (see :func:`segment_depth_metrics`).
 
     Args:
         gt: ground-truth depth, shape (N,), metres, all > 0.
@@ -68,7 +70,7 @@ def compute_depth_metrics(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, flo
     if gt.shape != pred.shape or gt.dim() != 1 or gt.numel() == 0:
         raise ValueError(f"gt and pred must be equal, non-empty 1-D tensors; got {tuple(gt.shape)} and "
                          f"{tuple(pred.shape)}")
-    out = masked_depth_metrics(gt[None], pred[None], torch.ones(1, gt.numel(), dtype=torch.bool, device=gt.device))
+    out = segment_depth_metrics(gt, pred, torch.zeros(gt.numel(), dtype=torch.long, device=gt.device), 1)
     return {k: v.item() for k, v in out.items()}
 
 
@@ -120,10 +122,47 @@ def upsample_to(pred_map: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     return x if four_d else x[0, 0]
 
 
+@dataclasses.dataclass(frozen=True)
+class ValidPixels:
+    """The scored pixels of a batch: GT and upsampled prediction there, and the image of each pixel."""
+    gt: torch.Tensor      # (P,) float64 metres
+    pred: torch.Tensor    # (P,) float64 metres, not clamped or scaled
+    rows: torch.Tensor    # (P,) int64, ascending
+    counts: torch.Tensor  # (B,) int64 valid pixels per image
+
+
+def valid_pixels(gt_maps: torch.Tensor, pred_maps: torch.Tensor, min_depth: float,
+                 cap: float | None) -> ValidPixels:
+    """Upsample the predictions to the GT (once) and keep the pixels with ``min_depth < gt < cap``.
+
+    Args:
+        gt_maps: (B, 1, Hgt, Wgt) metres, 0 = invalid. pred_maps: (B, 1, H, W) metres, any resolution.
+    """
+    b = gt_maps.shape[0]
+    gt = gt_maps.reshape(b, -1).double()
+    pred = upsample_to(pred_maps.reshape(b, 1, *pred_maps.shape[-2:]), tuple(gt_maps.shape[-2:])).reshape(b, -1)
+    mask = valid_mask(gt, min_depth, cap)
+    rows = torch.arange(b, device=gt.device)[:, None].expand_as(mask)[mask]
+    return ValidPixels(gt[mask], pred.double()[mask], rows, mask.sum(1))
+
+
+def score_pixels(px: ValidPixels, min_depth: float, clamp_max: float, median_scaling: bool,
+                 clamp_min: float | None = None) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """Per-image metrics of :class:`ValidPixels` (see :func:`evaluate_batch` for the arguments)."""
+    pred = px.pred
+    if median_scaling:
+        sizes = px.counts.tolist()
+        ratio = torch.stack([g.median() / p.median() if g.numel() else g.new_tensor(float("nan"))
+                             for g, p in zip(px.gt.split(sizes), pred.split(sizes))])
+        pred = pred * ratio[px.rows]
+    pred = pred.clamp(min_depth if clamp_min is None else clamp_min, clamp_max)
+    return px.counts > 0, segment_depth_metrics(px.gt, pred, px.rows, len(px.counts))
+
+
 def evaluate_batch(gt_maps: torch.Tensor, pred_maps: torch.Tensor, min_depth: float, cap: float | None,
                    clamp_max: float, median_scaling: bool, clamp_min: float | None = None,
                    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-    """Per-image metrics of a batch under the md4all protocol, without a Python loop over images.
+    """Per-image metrics of a batch under the md4all protocol, without a Python loop over pixels.
 
     Args:
         gt_maps: ground truth, shape (B, 1, Hgt, Wgt), metres, 0 = invalid.
@@ -138,16 +177,8 @@ def evaluate_batch(gt_maps: torch.Tensor, pred_maps: torch.Tensor, min_depth: fl
     Returns:
         (scored (B,) bool: the image has a valid pixel, metrics {name: (B,) float64}; NaN where not scored).
     """
-    b = gt_maps.shape[0]
-    gt = gt_maps.reshape(b, -1).double()
-    pred = upsample_to(pred_maps.reshape(b, 1, *pred_maps.shape[-2:]), tuple(gt_maps.shape[-2:])).reshape(b, -1)
-    mask = valid_mask(gt, min_depth, cap)
-    if median_scaling:
-        nan = torch.tensor(float("nan"), dtype=gt.dtype, device=gt.device)
-        ratio = (torch.where(mask, gt, nan).nanmedian(1).values / torch.where(mask, pred, nan).nanmedian(1).values)
-        pred = pred * ratio[:, None]
-    pred = pred.clamp(min_depth if clamp_min is None else clamp_min, clamp_max)
-    return mask.any(1), masked_depth_metrics(gt, pred, mask)
+    return score_pixels(valid_pixels(gt_maps, pred_maps, min_depth, cap), min_depth, clamp_max, median_scaling,
+                        clamp_min)
 
 
 def evaluate_image(gt_map: torch.Tensor, pred_map: torch.Tensor, min_depth: float, cap: float | None,

@@ -13,21 +13,19 @@ from torch import Tensor
 NUM_CH_DEC = (16, 32, 64, 128, 256)
 
 
-def reflect_pad1(x: Tensor) -> Tensor:
-    """``F.pad(x, (1, 1, 1, 1), mode="reflect")`` by concatenation: 2.5x faster for bf16 channels-last on CPU."""
-    x = torch.cat([x[..., 1:2, :], x, x[..., -2:-1, :]], -2)
-    return torch.cat([x[..., 1:2], x, x[..., -2:-1]], -1)
-
-
 class Conv3x3(nn.Module):
-    """Reflection-padded 3x3 convolution (monodepth2 ``Conv3x3``; parameters under ``conv``)."""
+    """Reflection-padded 3x3 convolution (monodepth2 ``Conv3x3``; parameters under ``conv``).
+
+    ``padding_mode="reflect"`` (one F.pad): on this CPU in bf16 channels-last it beat padding by two
+    concatenations, 2.2x for the whole inference network and ~17 % for a training step (benchmarks/).
+    """
 
     def __init__(self, in_channels: int, out_channels: int):
         super().__init__()
-        self.conv = nn.Conv2d(in_channels, out_channels, 3)
+        self.conv = nn.Conv2d(in_channels, out_channels, 3, padding=1, padding_mode="reflect")
 
     def forward(self, x: Tensor) -> Tensor:
-        return self.conv(reflect_pad1(x))
+        return self.conv(x)
 
 
 class ConvBlock(nn.Module):

@@ -251,7 +251,8 @@ class ResnetEncoderMatching(nn.Module):
         K4, iK4 = scale_intrinsics(K, sx, sy), scale_inv_intrinsics(inv_K, sx, sy)
         # Manydepth builds the volume without gradient: only reduce_conv's feature input trains layer 0-1
         with torch.no_grad():
-            look1 = self._extract(lookup)[1]
+            # single-frame inference passes the current frame as its own lookup: same input, same features
+            look1 = f1.detach() if lookup is image else self._extract(lookup)[1]
             volume, confidence = self._volume(f1.detach(), look1, T, K4, iK4, zero_pose)
             lowest = best_bin_disparity(volume, self.depth_bins, self.mode)
             volume = volume * confidence

@@ -7,7 +7,7 @@ of both runs (the evaluate stage's ``<stem>.tsv``), pairs them by image, and res
 mean of ``baseline - ours`` (positive = ours is better) with its 95 % percentile interval. An interval that
 contains 0 says the two runs are not distinguishable on this test set. It measures the test images' sampling
 noise only, not training noise: two trainings that differ only in float rounding can land further apart
-than these intervals (README "Results"); seeds (`tables.seeds`) measure that.
+than these intervals (README "Results"); seed replicates (`dag.replicates.seeds`) measure that.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def _verdict(low: float, high: float) -> str:
 
 
 def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, seed: int | None,
-            groups: Callable[[str], Iterable[str]]) -> list[dict]:
+            groups: Callable[[str], Iterable[str]], resamples: int = RESAMPLES) -> list[dict]:
     """One record per condition of the table (empty when either run has no per-image file).
 
     `seed` picks the ``-s<seed>`` files (None: the single-seed names); `groups` maps an image's condition
@@ -94,27 +94,27 @@ def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, se
         rec = {"table": spec.name, "test": spec.test, "ours": ours.label, "baseline": base.label,
                "condition": cond, "images": len(part)}
         for m in METRICS:
-            mean, low, high = paired_bootstrap(part[f"{m}_ours"].to_numpy(), part[f"{m}_base"].to_numpy())
+            mean, low, high = paired_bootstrap(part[f"{m}_ours"].to_numpy(), part[f"{m}_base"].to_numpy(),
+                                               resamples)
             rec.update({f"{m}_diff": mean, f"{m}_low": low, f"{m}_high": high,
                         f"{m}_verdict": _verdict(low, high)})
         records.append(rec)
     return records
 
 
-def significance_frame(metrics_dir: Path, seeds: Sequence[int],
-                       groups: Callable[[str], Iterable[str]]) -> pd.DataFrame:
-    """Every comparison (the first seed's files when there are several) as one frame."""
-    seed = None if len(seeds) <= 1 else seeds[0]
+def significance_frame(metrics_dir: Path, groups: Callable[[str], Iterable[str]],
+                       resamples: int = RESAMPLES) -> pd.DataFrame:
+    """Every comparison, on the plain-named runs (train.seed), as one frame."""
     records = [rec for spec, ours, base in comparisons()
-               for rec in compare(spec, ours, base, metrics_dir, seed, groups)]
+               for rec in compare(spec, ours, base, metrics_dir, None, groups, resamples)]
     return pd.DataFrame.from_records(records)
 
 
-def render(frame: pd.DataFrame) -> dict[str, str]:
+def render(frame: pd.DataFrame, resamples: int = RESAMPLES) -> dict[str, str]:
     """``{"md": ..., "csv": ...}``."""
     lines = ["# Paired differences between runs (bootstrap over the test images)", "",
              f"Per image, baseline minus ours (positive = ours is better), mean over images and its 95 % interval "
-             f"over {RESAMPLES} resamples of the images (seed 0). An interval containing 0: not distinguishable "
+             f"over {resamples} resamples of the images (seed 0). An interval containing 0: not distinguishable "
              "on this test set. Raw metric scale. This is test-image sampling noise only, not training noise "
              "(seeds): a narrow interval says the two trained models differ, not that the method would.", "",
              "| Table | Ours | Baseline | Condition | Images | " + " | ".join(HEADERS[m] for m in METRICS) + " |",

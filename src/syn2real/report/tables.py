@@ -83,10 +83,12 @@ def load_our_values(paths: Sequence[Path], conditions: Sequence[str]) -> Values 
     return values
 
 
-def our_block(spec: TableSpec, metrics_dir: Path, seeds: Sequence[int],
+def our_block(spec: TableSpec, metrics_dir: Path, replicate_seeds: Sequence[int] = (),
               data_source: str = "procedural") -> Block:
-    """Our rows of one table from the metrics folder; `data_source` (params `data.source`) names the data."""
-    seed_list: list[int | None] = [None] if len(seeds) <= 1 else list(seeds)
+    """Our rows of one table from the metrics folder: the plain-named run (train.seed) plus whichever of its
+    ``-s<seed>`` replicates exist (`replicate_seeds`, params dag.replicates.seeds); `data_source` (params
+    `data.source`) names the data."""
+    seed_list: list[int | None] = [None, *replicate_seeds]
     rows = []
     for r in spec.rows:
         paths = [metrics_file(metrics_dir, spec.test, r, s) for s in seed_list]
@@ -194,6 +196,11 @@ def render_markdown(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[d
                      [_cell_md(row, c, m, marks) for c in spec.conditions for m in METRICS])
             lines.append(f"| {row.label} | {row.frames} | " + " | ".join(cells) + " |")
         lines.append("")
+    seeds = max((st.n for b in blocks for r in b.rows for per in (r.values or {}).values() for st in per.values()),
+                default=1)
+    if seeds > 1:
+        lines += [f"Values with ± are the mean and sample std over up to {seeds} training seeds (train.seed and "
+                  "dag.replicates.seeds; the CSV has n_seeds per row); plain values are one seed.", ""]
     lines += ["## Relative improvement (the paper's way: per condition (base - ours) / base, then the mean; "
               "δ1: (ours - base) / base)", "", "| Rows | Source | " + " | ".join(HEADERS.values()) + " |",
               "|---|---|" + "---|" * len(METRICS)]
@@ -261,10 +268,10 @@ def render_csv(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[dict])
     return buf.getvalue()
 
 
-def build_table(spec: TableSpec, metrics_dir: Path, seeds: Sequence[int],
+def build_table(spec: TableSpec, metrics_dir: Path, replicate_seeds: Sequence[int] = (),
                 source: str = "procedural") -> dict[str, str]:
     """``{"md": ..., "tex": ..., "csv": ...}`` for one table; `source` is params `data.source`."""
-    ours, published = our_block(spec, metrics_dir, seeds, source), published_block(spec)
+    ours, published = our_block(spec, metrics_dir, replicate_seeds, source), published_block(spec)
     claims = claim_rows(spec, ours, published)
     blocks = (ours, published)
     return {"md": render_markdown(spec, blocks, claims), "tex": render_latex(spec, blocks),

@@ -27,7 +27,8 @@ from syn2real.io import atomic_path, write_json, write_text
 def parse_args(argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="syn2real evaluate", description=__doc__)
     ap.add_argument("--test", required=True, help="test dataset: nuscenes | robotcar | drivingstereo")
-    ap.add_argument("--split", required=True, choices=("val", "test"))
+    ap.add_argument("--split", required=True, choices=("val", "test", "default"),
+                    help="default: the test set's evaluation split in params dag.baselines")
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--weights", help="Manydepth-format weights folder")
     src.add_argument("--baseline", choices=("constant", "untrained"),
@@ -39,6 +40,15 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--device", default=None, help="torch device, e.g. cpu or cuda (default: cuda if present)")
     return ap.parse_args(argv)
+
+
+def default_split(params: dict, test: str) -> str:
+    """The evaluation split of `test` (params dag.baselines), for commands that do not name one."""
+    splits = params["dag"].baselines
+    if test not in splits:
+        raise UserError(f"--split default: params key 'dag.baselines' has no split for {test!r}; add "
+                        f"'{test}: val' (or test) there, or pass --split val | test.")
+    return splits[test]
 
 
 def read_split(index_dir: Path, split: str) -> tuple[pd.DataFrame, Path]:
@@ -182,6 +192,8 @@ def main(argv: list[str]) -> int:
     ev = params["evaluate"]
     protocol = _protocol(params, args.test)
     index_dir = Path(args.index or f"data/index/{args.test}")
+    if args.split == "default":
+        args.split = default_split(params, args.test)
     index_rows, root = read_split(index_dir, args.split)
 
     from syn2real.evaluation.loading import load_model, make_loader, network_size  # heavy imports only when needed

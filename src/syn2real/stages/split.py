@@ -16,7 +16,7 @@ import pandas as pd
 from syn2real.config import DATASETS, load_params
 from syn2real.data.index import INDEX_COLUMNS, SPLITS, counts, counts_table
 from syn2real.errors import DataError
-from syn2real.io import atomic_path
+from syn2real.io import atomic_path, tree_digest
 
 GT_SCALE = 256.0
 
@@ -79,6 +79,13 @@ def meta_counts(index: dict[str, pd.DataFrame]) -> dict[str, dict[str, int]]:
     return counts(index)
 
 
+def raw_digest(raw: Path) -> str:
+    """Digest of every file of the generate output: the index's stand-in for `data/raw/<ds>` as a DVC /
+    Snakemake dependency (the stages after split read raw frames only through the index), so a changed raw
+    file changes meta.json and reruns them. Snakemake's `.snakemake_timestamp` is not content."""
+    return tree_digest(raw, skip=frozenset({".snakemake_timestamp"}))
+
+
 def write_index(folder: Path, index: dict[str, pd.DataFrame], meta: dict) -> None:
     """Write `{train,val,test}.csv` + `meta.json` into `folder` (the atomic temp folder)."""
     for split in SPLITS:
@@ -98,7 +105,7 @@ def main(argv: list[str]) -> int:
         index, root = build(args.dataset, args.raw, params["data"].source, params["split"], tmp / "gt")
         table = meta_counts(index)
         write_index(tmp, index, {"dataset": args.dataset, "source": params["data"].source, "root": root,
-                                 "gt_scale": GT_SCALE, "counts": table})
+                                 "gt_scale": GT_SCALE, "counts": table, "raw_sha256": raw_digest(args.raw)})
     groups = "md4all condition group (overlapping)" if "condition_fine" in index["train"].columns else "condition"
     print(f"{args.dataset}: samples per split x {groups} -> {args.out}")
     print(counts_table(table))

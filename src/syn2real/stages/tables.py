@@ -41,35 +41,35 @@ def condition_groups_for(source: str):
     return condition_groups
 
 
-def write_tables(metrics_dir: Path, out_dir: Path, seeds: tuple[int, ...], source: str) -> list[Path]:
+def write_tables(metrics_dir: Path, out_dir: Path, replicate_seeds: tuple[int, ...], source: str,
+                 resamples: int) -> list[Path]:
     """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv), as
     one atomic folder (it replaces `out_dir`); returns the paths."""
     files = {f"{spec.name}.{ext}": text for spec in TABLES
-             for ext, text in build_table(spec, metrics_dir, seeds, source).items()}
-    frame = significance_frame(metrics_dir, seeds, condition_groups_for(source))
-    files.update({f"significance.{ext}": text for ext, text in render(frame).items()})
+             for ext, text in build_table(spec, metrics_dir, replicate_seeds, source).items()}
+    frame = significance_frame(metrics_dir, condition_groups_for(source), resamples)
+    files.update({f"significance.{ext}": text for ext, text in render(frame, resamples).items()})
     with atomic_path(out_dir, directory=True) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text)
     return [out_dir / name for name in files]
 
 
-def figure_inputs(metrics_dir: Path, test: str, frames: str, seeds: tuple[int, ...]) -> list[Path]:
-    """The samples files of the figure's model columns (first seed when there are several)."""
-    suffix = "" if len(seeds) <= 1 else f"-s{seeds[0]}"
-    return [metrics_dir / test / f"{test}-{run}-{frames}{suffix}.samples.npz" for _, run in FIGURE_RUNS]
+def figure_inputs(metrics_dir: Path, test: str, frames: str) -> list[Path]:
+    """The samples files of the figure's model columns (the plain-named runs of train.seed)."""
+    return [metrics_dir / test / f"{test}-{run}-{frames}.samples.npz" for _, run in FIGURE_RUNS]
 
 
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
     params = load_params(args.params)
-    seeds = params["tables"].seeds
     metrics_dir, out_dir = Path(args.metrics), Path(args.out)
-    for path in write_tables(metrics_dir, out_dir, seeds, params["data"].source):
+    for path in write_tables(metrics_dir, out_dir, params["dag"].replicates.seeds, params["data"].source,
+                             params["tables"].bootstrap_resamples):
         print(f"wrote {path}")
     if args.figures:
         out = Path(args.figures) / "qualitative.png"
-        files = figure_inputs(metrics_dir, args.figure_test, args.figure_frames, seeds)
+        files = figure_inputs(metrics_dir, args.figure_test, args.figure_frames)
         present = [(f, title) for f, (title, _) in zip(files, FIGURE_RUNS) if f.is_file()]
         for f in sorted(set(files) - {f for f, _ in present}):
             print(f"qualitative figure: {f} not run (not in dag.evals); column left out")

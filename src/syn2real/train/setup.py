@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import os
 import sys
 from pathlib import Path
@@ -14,7 +13,7 @@ import torch
 
 from syn2real.config import load_params
 from syn2real.errors import UserError
-from syn2real.io import write_text
+from syn2real.io import tree_digest, write_text
 from syn2real.train import distributed
 from syn2real.train.distributed import DistInfo
 from syn2real.train.loop import seed_everything
@@ -31,6 +30,8 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
     parser.add_argument("--plots", type=Path, default=None,
                         help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="train with this seed instead of train.seed (the seed replicates of dag.replicates)")
     return parser
 
 
@@ -56,6 +57,8 @@ def relaunch_under_torchrun(devices: int) -> None:
 def start(args: argparse.Namespace) -> tuple[dict[str, Any], DistInfo, torch.device]:
     """Validate params, join torchrun's process group, seed, pick the device."""
     params = load_params(args.params)
+    if args.seed is not None:  # the whole run (data order, augmentation, init, resume key) follows it
+        params = {**params, "train": dataclasses.replace(params["train"], seed=args.seed)}
     if params["train"].devices > 1 and "WORLD_SIZE" not in os.environ:
         relaunch_under_torchrun(params["train"].devices)
     info = distributed.init_from_env()
@@ -69,13 +72,7 @@ def state_dir(args: argparse.Namespace) -> Path:
 
 def file_digest(*paths: Path) -> str:
     """Content hash of input files (index tables, weights) so changed inputs restart training."""
-    h = hashlib.sha256()
-    for path in paths:
-        for f in sorted(Path(path).rglob("*")) if Path(path).is_dir() else [Path(path)]:
-            if f.is_file() and f.name not in ("curves.tsv", "train.json"):
-                h.update(f.name.encode())
-                h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+    return tree_digest(*paths, skip=frozenset({"curves.tsv", "train.json"}))[:16]
 
 
 def sections(params: dict[str, Any], *names: str) -> dict[str, Any]:
