@@ -236,7 +236,7 @@ evaluate:
   # per test set: md4all (0.1 < gt < cap, clamp [min_depth, clamp_max]) | weatherdepth (gt > 0, no cap,
   # always median-scaled, clamp [1e-3, 80]: WeatherDepth's DrivingStereo script, used for the paper's Table 3)
   protocols: {nuscenes: md4all, robotcar: md4all, drivingstereo: weatherdepth}
-  batch_size: 16               # inference batch (no augmentation, no flip TTA)
+  batch_size: 32               # inference batch (no augmentation, no flip TTA); 32: 52.6 frames/s here vs 39.4 at 16
   num_workers: 0               # DataLoader workers for evaluation
   precision: bf16              # fp32 | bf16 autocast for the networks (metrics are always float64); bf16 ~1.8x faster here
   channels_last: true          # NHWC memory format for the networks (pairs well with bf16 on CPU)

@@ -3,8 +3,8 @@
     OMP_NUM_THREADS=2 python benchmarks/bench_eval.py [--height 64 --width 192 --batch 16 --repeats 5]
         [--frames single multi mono] [--precisions fp32 bf16] [--channels-last 0 1]
 
-Times `run_evaluation` (networks under inference_mode + per-image metrics at a 128x384 GT, upsampled
-bilinearly) on in-memory batches, so the number excludes PNG decoding; fp32 and bf16 autocast, with and
+Times `run_evaluation` (networks under inference_mode + per-image metrics at a 128x384 sparse, LiDAR-like GT,
+the prediction upsampled bilinearly) on in-memory batches, so the number excludes PNG decoding; fp32 and bf16 autocast, with and
 without channels-last, for single-frame, multi-frame and mono. A random-weight ResNet-18 model costs the same
 as a trained one. Target: >= 50 frames/s single-frame at 64x192 on the project's 2-core CPU.
 Writes reports/benchmarks/eval.tsv.
@@ -33,7 +33,15 @@ def make_batch(n: int, h: int, w: int) -> dict:
     K = torch.tensor([[0.7 * w, 0, (w - 1) / 2, 0], [0, 0.7 * w, (h - 1) / 2, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
     return {("color", 0, 0): torch.rand(n, 3, h, w), ("color", -1, 0): torch.rand(n, 3, h, w),
             ("K", 0): K.repeat(n, 1, 1), ("inv_K", 0): torch.linalg.inv(K).repeat(n, 1, 1),
-            "depth_gt": torch.rand(n, 1, 2 * h, 2 * w) * 60, "condition": ["day"] * n, "index": torch.arange(n)}
+            "depth_gt": sparse_gt(n, 2 * h, 2 * w), "condition": ["day"] * n, "index": torch.arange(n)}
+
+
+def sparse_gt(n: int, h: int, w: int, valid: float = 0.12) -> torch.Tensor:
+    """LiDAR-like ground truth: `valid` of the pixels (the embedded world's val split has 11.9 % valid,
+    nuScenes' projected LiDAR far fewer) at 1-60 m, the rest 0 (invalid)."""
+    g = torch.Generator().manual_seed(1)
+    depth = 1 + torch.rand(n, 1, h, w, generator=g) * 59
+    return torch.where(torch.rand(n, 1, h, w, generator=g) < valid, depth, torch.zeros(()))
 
 
 def main(argv: list[str] | None = None) -> int:
