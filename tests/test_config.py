@@ -114,3 +114,15 @@ def test_params_use_keeps_comments_and_rejects_bad_profiles(tmp_path, repo_root)
     merged = load_params(params)
     assert merged["train_ra"].beta == 2.0 and merged["data"].height == 64
     assert "# C = exp(-beta" in params.read_text()
+
+
+def test_params_use_round_trip_keeps_the_file_byte_for_byte(tmp_path, repo_root):
+    """Setting a flow list and setting it back restores params.yaml exactly (an empty list once made ruamel
+    fold the next mapping into one invalid line)."""
+    path = tmp_path / "params.yaml"
+    original = (repo_root / "params.yaml").read_text()
+    path.write_text(original)
+    params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[2, 3]"])
+    assert "    seeds: [2, 3]  " in path.read_text() and validate_all(read_yaml(path))["dag"].replicates.seeds == (2, 3)
+    params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[]"])
+    assert path.read_text() == original

@@ -65,13 +65,32 @@ def main(argv: list[str]) -> int:
     return 0
 
 
+def _like(old: Any, value: Any) -> Any:
+    """`value` as a ruamel node styled like the `old` one (flow or block) and keeping its end-of-line
+    comment: a bare list put where a commented flow list was lets ruamel misplace that comment."""
+    from ruamel.yaml.comments import CommentedMap, CommentedSeq
+
+    if isinstance(value, list) and isinstance(old, (CommentedSeq, list)):
+        new = CommentedSeq(value)
+    elif isinstance(value, dict) and isinstance(old, (CommentedMap, dict)):
+        new = CommentedMap(value)
+    else:
+        return value
+    scalars = isinstance(value, list) and all(not isinstance(v, (list, dict)) for v in value)
+    if scalars or (hasattr(old, "fa") and old.fa.flow_style()):  # params.yaml writes lists as [a, b]
+        new.fa.set_flow_style()
+    if getattr(old, "ca", None) is not None:
+        new._yaml_comment = old.ca
+    return new
+
+
 def _merge_into(node: Any, override: dict, path: str = "") -> None:
     for key, value in override.items():
         sub = f"{path}.{key}" if path else str(key)
         if merges_recursively(sub, value, node.get(key)):
             _merge_into(node[key], value, sub)
         else:
-            node[key] = value
+            node[key] = _like(node.get(key), value)
 
 
 def rewrite_preserving_comments(text: str, overrides: list[dict]) -> str:
@@ -81,11 +100,21 @@ def rewrite_preserving_comments(text: str, overrides: list[dict]) -> str:
     from ruamel.yaml import YAML
 
     rt = YAML()
-    rt.width = 120
+    rt.width = 4096  # never fold a long line: the file stays as its author wrapped it
     rt.representer.add_representer(type(None), lambda r, _: r.represent_scalar("tag:yaml.org,2002:null", "null"))
     doc = rt.load(text)
     for override in overrides:
         _merge_into(doc, override)
     out = StringIO()
     rt.dump(doc, out)
+    expected = yaml.safe_load(text) or {}
+    for override in overrides:
+        expected = deep_merge(expected, override)
+    try:
+        written = yaml.safe_load(out.getvalue())
+    except yaml.YAMLError:
+        written = None
+    if written != expected:  # never write a file that does not say what was asked
+        raise ParamsError("could not rewrite params.yaml with its comments kept (ruamel produced a different "
+                          "document); nothing was changed: edit the key by hand or pass a smaller --set.")
     return out.getvalue()
