@@ -32,6 +32,16 @@ def run(cmd: list[str], cwd: Path, timeout: int = 600) -> str:
     return done.stdout + done.stderr
 
 
+def run_together(jobs: list[tuple[list[str], Path]], timeout: int = 900) -> list[str]:
+    """`run` for several commands at once; every one must succeed."""
+    procs = [subprocess.Popen(cmd, cwd=cwd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for cmd, cwd in jobs]
+    logs = [proc.communicate(timeout=timeout)[0] for proc in procs]
+    for (cmd, _), proc, log in zip(jobs, procs, logs):
+        assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{log[-8000:]}"
+    return logs
+
+
 def tiny_copy(dest: Path) -> Path:
     root = copy_repo(dest)
     run(["syn2real", "params", "use", "params/tiny.yaml"], root)
@@ -52,8 +62,10 @@ def digests(root: Path) -> dict[str, str]:
 def runs(tmp_path_factory):
     dvc_root = tiny_copy(tmp_path_factory.mktemp("dvc"))
     smk_root = tiny_copy(tmp_path_factory.mktemp("smk"))
-    dvc_log = run(["dvc", "repro"], dvc_root)
-    smk_log = run(["snakemake", "--cores", "2"], smk_root)  # the default target `all`: every output
+    # Side by side: most of a tiny stage is single-threaded Python start-up, and each tool still gives torch
+    # the same thread count as alone, so the outputs stay bit-identical.
+    dvc_log, smk_log = run_together([(["dvc", "repro"], dvc_root),
+                                     (["snakemake", "--cores", "2"], smk_root)])  # smk: target `all`, every output
     return dvc_root, smk_root, dvc_log, smk_log
 
 
