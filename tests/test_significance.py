@@ -74,7 +74,7 @@ def test_compare_pairs_images_by_index_and_names_the_winner(tmp_path):
     _per_image(tmp_path, "nuscenes-sa-ld-multi", base, conditions)
     _per_image(tmp_path, "nuscenes-ra-full-multi", ours, conditions, order=rng.permutation(40))  # rows shuffled
     rows = {s.run: s for s in T4.rows}
-    records = {r["condition"]: r for r in compare(T4, rows["ra-full"], rows["sa-ld"], tmp_path, None, condition_groups)}
+    records = {r["condition"]: r for r in compare(T4, rows["ra-full"], rows["sa-ld"], tmp_path, condition_groups)}
     assert records["night"]["abs_rel_diff"] == pytest.approx(0.05)
     assert records["night"]["abs_rel_verdict"] == "ours better"
     assert records["rain"]["abs_rel_verdict"] == "not distinguishable" and records["rain"]["images"] == 20
@@ -86,7 +86,7 @@ def test_compare_refuses_runs_evaluated_on_different_images(tmp_path):
     _per_image(tmp_path, "nuscenes-sa-cv-multi", np.full(4, 0.3), ["night"] * 4)
     rows = {s.run: s for s in T4.rows}
     with pytest.raises(ValueError, match="different images"):
-        compare(T4, rows["sa-cv"], rows["sa-ld"], tmp_path, None, condition_groups)
+        compare(T4, rows["sa-cv"], rows["sa-ld"], tmp_path, condition_groups)
 
 
 def test_missing_runs_are_skipped_and_the_stage_writes_both_files(tmp_path):

@@ -64,8 +64,8 @@ def comparisons(tables: Sequence[TableSpec] = TABLES) -> list[tuple[TableSpec, R
     return out
 
 
-def _per_image(metrics_dir: Path, test: str, row: RowSpec, seed: int | None) -> pd.DataFrame | None:
-    path = metrics_file(metrics_dir, test, row, seed).with_suffix(".tsv")
+def _per_image(metrics_dir: Path, test: str, row: RowSpec) -> pd.DataFrame | None:
+    path = metrics_file(metrics_dir, test, row, None).with_suffix(".tsv")
     return pd.read_csv(path, sep="\t", dtype={"condition": str}) if path.is_file() else None
 
 
@@ -73,14 +73,13 @@ def _verdict(low: float, high: float) -> str:
     return "ours better" if low > 0 else "baseline better" if high < 0 else "not distinguishable"
 
 
-def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path, seed: int | None,
+def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path,
             groups: Callable[[str], Iterable[str]], resamples: int = RESAMPLES) -> list[dict]:
-    """One record per condition of the table (empty when either run has no per-image file).
-
-    `seed` picks the ``-s<seed>`` files (None: the single-seed names); `groups` maps an image's condition
-    label to its groups (md4all's overlapping groups on real data).
+    """One record per condition of the table (empty when either run has no per-image file), on the
+    plain-named runs of train.seed; `groups` maps an image's condition label to its groups (md4all's
+    overlapping groups on real data).
     """
-    a, b = _per_image(metrics_dir, spec.test, ours, seed), _per_image(metrics_dir, spec.test, base, seed)
+    a, b = _per_image(metrics_dir, spec.test, ours), _per_image(metrics_dir, spec.test, base)
     if a is None or b is None:
         return []
     joined = a.merge(b, on="index", suffixes=("_ours", "_base"), validate="one_to_one")
@@ -106,7 +105,7 @@ def significance_frame(metrics_dir: Path, groups: Callable[[str], Iterable[str]]
                        resamples: int = RESAMPLES) -> pd.DataFrame:
     """Every comparison, on the plain-named runs (train.seed), as one frame."""
     records = [rec for spec, ours, base in comparisons()
-               for rec in compare(spec, ours, base, metrics_dir, None, groups, resamples)]
+               for rec in compare(spec, ours, base, metrics_dir, groups, resamples)]
     return pd.DataFrame.from_records(records)
 
 
