@@ -217,6 +217,7 @@ stages:
         - train_ra.gan_weight
         - train_ra.static_camera_p
         - train_ra.zero_pose_p
+        - train_ra.batch_norm
         - train_ra.variants.${item.variant}
         - train_sa.cv_edge_mask
         - prior
@@ -383,6 +384,7 @@ stages:
       - train_ra.gan_weight
       - train_ra.static_camera_p
       - train_ra.zero_pose_p
+      - train_ra.batch_norm
       - train_ra.variants.${item.variant}
       - train_sa.cv_edge_mask
       - prior

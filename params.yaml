@@ -219,6 +219,10 @@ train_ra:
   denominator: paper           # paper (|D_syn-D_day|/D_syn in depth) | code (divides by D_day: disparity form)
   kl_weight: 0.01              # alpha_2 (paper 0.01; code 0.001 nuScenes)
   kl_direction: paper          # paper KL(P_adv||P_day) | code KL(P_day||P_adv)/N (F.kl_div 'mean')
+  # Student BatchNorm: train (default, as the authors' code: Manydepth's set_train, so batch statistics and
+  # running statistics re-estimated on real images) | frozen (eval-mode BN keeps the SA model's statistics;
+  # at batch 8 batch statistics alone make the student differ from its own initialisation, see README).
+  batch_norm: train
   gan_weight: 0.01             # weight of the depth-map discriminator loss in ra-gan
   static_camera_p: 0.25        # student-only static-camera augmentation (as train_sa)
   zero_pose_p: 0.25            # student-only zero-pose augmentation (as train_sa)

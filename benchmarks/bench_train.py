@@ -64,13 +64,14 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
 
     from syn2real.config import load_params
     from syn2real.models import build_model
-    from syn2real.train.loop import DTYPES, prepare_modules, to_device
+    from syn2real.train.loop import DTYPES, make_optimizer, prepare_modules, set_deterministic, to_device
     from syn2real.train.objectives.day import DayObjective
 
     p = load_params(Path(__file__).resolve().parents[1] / "params.yaml")
     dev = torch.device(device)
     train = p["train"].__class__(**{**p["train"].__dict__, "precision": precision,
                                     "channels_last": precision != "fp32", "compile": compile_})
+    set_deterministic()  # as fit() does
     torch.manual_seed(0)
     model = build_model(p["model"], h, w, with_mono=True).to(dev)
     obj = DayObjective(model, p["train_day"], num_scales=4, min_depth=0.1, max_depth=80.0, height=h, width=w,
@@ -78,7 +79,7 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
     prepare_modules(obj, train)
     obj.on_epoch_start(0)
     obj.train_mode()
-    opt = torch.optim.Adam(obj.trainable_parameters(), lr=1e-4)
+    opt = make_optimizer(list(obj.trainable_parameters()), lr=1e-4)  # the training loop's own optimizer
     scaler = torch.amp.GradScaler(dev.type, enabled=precision == "fp16")
     batch = to_device(synthetic_batch(batch_size, h, w), dev, train.channels_last)
 

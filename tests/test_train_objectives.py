@@ -17,7 +17,7 @@ MODEL = ModelParams(num_layers=18, pretrained_path=None, cost_volume_mode="dot",
 DAY = TrainDayParams(consistency=True, warp_pose="predicted", pose_gt_weight=1.0, init_depth=None, epochs=1, lr=1e-4,
                      ssim_weight=0.85, smoothness_weight=1e-3, velocity_weight=0.02, freeze_teacher_epoch=1,
                      static_camera_p=0.25, zero_pose_p=0.25)
-RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", epochs=1, beta=1.0, epsilon=1.0,
+RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", batch_norm="train", epochs=1, beta=1.0, epsilon=1.0,
                    kl_weight=0.01, gan_weight=0.01, static_camera_p=0.25, zero_pose_p=0.25, variants={})
 PRIOR = PriorParams(num_bins=10, min_depth=3.5, max_depth=80.0, softness=0.05)
 STUDENT = ("encoder", "depth", "pose_encoder", "pose")
@@ -130,6 +130,32 @@ def test_ra_frozen_models_get_no_gradient(prior):
         obj.after_step()
         assert any(not torch.equal(a, p) for a, p in zip(before, obj.disc.parameters()))
         assert obj.trainable_parameters() == [p for n in STUDENT for p in getattr(student, n).parameters()]
+
+
+@pytest.mark.parametrize("batch_norm", ["train", "frozen"])
+def test_ra_batch_norm_mode_decides_whether_statistics_move(batch_norm):
+    import dataclasses
+
+    day, sa, student = _model(0), _model(1), _model(1)
+    obj = RAObjective(student, sa, day, dataclasses.replace(RA, batch_norm=batch_norm),
+                      RAVariant(reweight=True, prior="none"), prior=PRIOR, dist_day=None, num_scales=4,
+                      cv_edge_mask="fixed", static_camera_p=0.0, zero_pose_p=0.0, height=H, width=W, lr=1e-3)
+    obj.train_mode()
+    bn = student.encoder.encoder.bn1 if hasattr(student.encoder, "encoder") else next(
+        m for m in student.encoder.modules() if isinstance(m, torch.nn.BatchNorm2d))
+    before = bn.running_mean.clone()
+    batch = _batch(("night", "rain"))
+    batch.update({("color_aug", f, s): batch[("color", f, s)] for f in (0, -1, 1) for s in range(4)})
+    terms = obj.step(batch)
+    terms["loss"].backward()
+    assert bn.training == (batch_norm == "train")
+    assert torch.equal(bn.running_mean, before) == (batch_norm == "frozen")
+    # Same weights and images: with the SA model's statistics the student starts exactly at its teacher; with
+    # batch statistics it already differs before any update.
+    if batch_norm == "frozen":
+        assert float(terms["cd"]) == pytest.approx(0.0, abs=1e-6)
+    else:
+        assert float(terms["cd"]) > 1e-3
 
 
 def test_ra_no_adverse_sample_means_no_prior_term():

@@ -222,6 +222,7 @@ class TrainRAParams:
     init_from: str
     denominator: Literal["paper", "code"]
     kl_direction: Literal["paper", "code"]
+    batch_norm: Literal["train", "frozen"]
     epochs: int = spec(ge=1)
     beta: float = spec(ge=0)
     epsilon: float = spec(ge=0)

@@ -19,7 +19,7 @@ TRACKED = {
     "prior": ["prior", "data", "model", "train.precision"],
     "train_ra": ["model", "train", "data", "train_ra.epochs", "train_ra.init_from", "train_ra.beta",
                  "train_ra.epsilon", "train_ra.denominator", "train_ra.kl_weight", "train_ra.kl_direction",
-                 "train_ra.gan_weight", "train_ra.static_camera_p", "train_ra.zero_pose_p",
+                 "train_ra.gan_weight", "train_ra.static_camera_p", "train_ra.zero_pose_p", "train_ra.batch_norm",
                  "train_ra.variants.{variant}", "train_sa.cv_edge_mask", "prior"],
     "evaluate": ["evaluate.min_depth", "evaluate.caps.{test}", "evaluate.clamp_max", "evaluate.protocols.{test}",
                  "evaluate.batch_size", "evaluate.precision", "evaluate.channels_last", "evaluate.figure_samples",

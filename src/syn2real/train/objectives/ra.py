@@ -55,6 +55,11 @@ class RAObjective(ModuleObjective):
 
     def train_mode(self) -> None:
         super().train_mode()
+        if self.p.batch_norm == "frozen":  # weights adapt, the SA model's BN statistics stay
+            for part in self.trainable.values():
+                for m in part.modules():
+                    if isinstance(m, torch.nn.modules.batchnorm._BatchNorm):
+                        m.eval()
         if self.disc is not None:
             self.disc.train()
 
