@@ -165,3 +165,37 @@ def test_batched_evaluation_matches_numpy_reference_per_image(median_scaling):
     for i in range(2):
         for name in METRIC_NAMES:
             assert got[name][i].item() == pytest.approx(ref[i][name], rel=1e-9), name
+
+
+def test_depth_range_sums_by_hand():
+    from syn2real.evaluation.metrics import depth_range_sums, range_names
+
+    # image 0: gt 2 m (pred 3: |d|/gt = 0.5, ln 1.5) and 30 m (pred 15: 0.5, ln 0.5); image 1: gt 50 m exact
+    gt = torch.tensor([2.0, 30.0, 50.0])
+    pred = torch.tensor([3.0, 15.0, 50.0])
+    out = depth_range_sums(gt, pred, torch.tensor([0, 0, 1]), 2)
+    assert range_names() == ["0_5", "5_10", "10_20", "20_40", "40_inf"]
+    assert out["n_0_5"].tolist() == [1.0, 0.0] and out["n_20_40"].tolist() == [1.0, 0.0]
+    assert out["n_40_inf"].tolist() == [0.0, 1.0] and out["n_5_10"].sum() == 0
+    assert out["abs_rel_sum_0_5"].tolist() == pytest.approx([0.5, 0.0])
+    assert out["log_ratio_sum_0_5"][0].item() == pytest.approx(math.log(1.5))
+    assert out["log_ratio_sum_20_40"][0].item() == pytest.approx(math.log(0.5))
+    assert out["abs_rel_sum_40_inf"].tolist() == [0.0, 0.0]
+    # the range sums add up to the pooled AbsRel of all pixels
+    total = sum(out[f"abs_rel_sum_{r}"].sum() for r in range_names()) / 3
+    assert total.item() == pytest.approx(((gt - pred).abs() / gt).mean().item())
+
+
+def test_score_batch_rows_carry_range_sums_for_md4all_only():
+    from syn2real.evaluation.inference import EvalProtocol, score_batch
+
+    gt = torch.zeros(1, 1, 4, 4)
+    gt[0, 0, :2] = 4.0
+    gt[0, 0, 2:] = 30.0
+    pred = torch.full((1, 1, 4, 4), 6.0)
+    row = score_batch(gt, pred, EvalProtocol("md4all", 0.1, 80.0, 80.0))[0]
+    assert row["n_0_5"] == 8 and row["n_20_40"] == 8
+    assert row["abs_rel_sum_0_5"] == pytest.approx(8 * 0.5)
+    assert row["abs_rel"] == pytest.approx((8 * 0.5 + 8 * 0.8) / 16)
+    wd = score_batch(gt, pred, EvalProtocol("weatherdepth", 1e-3, None, 80.0))[0]
+    assert "n_0_5" not in wd

@@ -143,7 +143,7 @@ def test_stage_writes_all_tables_and_figure(tmp_path):
     assert rc == 0
     names = sorted(p.name for p in (tmp_path / "tables").iterdir())
     assert names == sorted([f"table{t}.{e}" for t in ("1", "2", "3", "4", "S1") for e in ("md", "tex", "csv")]
-                           + ["significance.csv", "significance.md"])
+                           + ["significance.csv", "significance.md", "depth_ranges.csv", "depth_ranges.md"])
     assert (tmp_path / "fig" / "qualitative.png").stat().st_size > 1000
     assert "not run" in (tmp_path / "tables" / "table2.md").read_text()
 
@@ -156,3 +156,29 @@ def test_colorize_depth_near_is_bright_and_invalid_black():
     sparse = np.zeros((3, 3))
     sparse[1, 1] = 5.0
     assert (dilate_sparse(sparse) == 5.0).all()
+
+
+def test_depth_ranges_pool_pixels_over_images(tmp_path):
+    import pandas as pd
+
+    from syn2real.report.ranges import range_frame, render
+
+    def per_image(rows):  # (condition, n_0_5, abs_rel_sum_0_5, log_ratio_sum_0_5); other ranges empty
+        cols = {"index": range(len(rows)), "condition": [r[0] for r in rows]}
+        for name in ("0_5", "5_10", "10_20", "20_40", "40_inf"):
+            cols[f"n_{name}"] = [r[1] if name == "0_5" else 0 for r in rows]
+            cols[f"abs_rel_sum_{name}"] = [r[2] if name == "0_5" else 0 for r in rows]
+            cols[f"log_ratio_sum_{name}"] = [r[3] if name == "0_5" else 0 for r in rows]
+        return pd.DataFrame(cols)
+
+    (tmp_path / "nuscenes").mkdir()
+    # night: 10 px with sum 1.0 and 30 px with sum 9.0 -> pooled 10/40 = 0.25 (the per-image mean would be 0.2)
+    per_image([("night", 10, 1.0, 2.0), ("night", 30, 9.0, -6.0), ("day", 5, 0.5, 0.0)]).to_csv(
+        tmp_path / "nuscenes" / "nuscenes-sa-cv-multi.tsv", sep="\t", index=False)
+    frame = range_frame(tmp_path)
+    night = frame[(frame.condition == "night") & (frame.range_m == "0-5")].iloc[0]
+    assert night.run == "SA+L_cv" and night.pixels == 40
+    assert night.abs_rel == pytest.approx(0.25) and night.log_bias == pytest.approx(-0.1)
+    assert set(frame.run) == {"SA+L_cv"} and "rain" not in set(frame.condition)  # only what was run
+    md = render(frame)["md"]
+    assert "## night" in md and "| SA+L_cv | 0.250 / -0.100 | - | - | - | - |" in md

@@ -15,7 +15,8 @@ from typing import Any, Iterable, Literal, Mapping, Protocol
 import torch
 
 from syn2real.evaluation.aggregate import MEDIAN_SUFFIX
-from syn2real.evaluation.metrics import evaluate_batch, score_pixels, valid_pixels, weatherdepth_settings
+from syn2real.evaluation.metrics import (depth_range_sums, evaluate_batch, score_pixels, valid_pixels,
+                                        weatherdepth_settings)
 
 Frames = Literal["single", "multi", "mono"]
 FRAMES: tuple[str, ...] = ("single", "multi", "mono")
@@ -70,12 +71,14 @@ def predict_depth(model: DepthModel, batch: Mapping[Any, Any], frames: Frames) -
 
 
 def score_batch(gt: torch.Tensor, pred: torch.Tensor, protocol: EvalProtocol) -> list[dict[str, float] | None]:
-    """Raw and median-scaled metrics of each image as flat rows (None where no GT pixel is valid).
+    """Raw and median-scaled metrics of each image as flat rows (None where no GT pixel is valid); md4all rows
+    also carry the per-depth-range sums of :func:`~syn2real.evaluation.metrics.depth_range_sums` (raw scale).
 
     Args:
         gt: (B, 1, Hgt, Wgt) metres, 0 = invalid. pred: (B, 1, H, W) metres.
         protocol: md4all (raw + per-image median scaling) or weatherdepth (always median-scaled: both equal).
     """
+    ranges: dict[str, torch.Tensor] = {}
     if protocol.name == "weatherdepth":
         scored, raw = evaluate_batch(gt, pred, **weatherdepth_settings())
         med = raw
@@ -83,10 +86,11 @@ def score_batch(gt: torch.Tensor, pred: torch.Tensor, protocol: EvalProtocol) ->
         px = valid_pixels(gt, pred, protocol.min_depth, protocol.cap)
         scored, raw = score_pixels(px, protocol.min_depth, protocol.clamp_max, median_scaling=False)
         med = score_pixels(px, protocol.min_depth, protocol.clamp_max, median_scaling=True)[1]
-    raw_l = {k: v.tolist() for k, v in raw.items()}
-    med_l = {k + MEDIAN_SUFFIX: v.tolist() for k, v in med.items()}
-    return [{**{k: v[i] for k, v in raw_l.items()}, **{k: v[i] for k, v in med_l.items()}} if ok else None
-            for i, ok in enumerate(scored.tolist())]
+        ranges = depth_range_sums(px.gt, px.pred.clamp(protocol.min_depth, protocol.clamp_max), px.rows,
+                                  len(px.counts))
+    columns = {**raw, **{k + MEDIAN_SUFFIX: v for k, v in med.items()}, **ranges}
+    lists = {k: v.tolist() for k, v in columns.items()}
+    return [{k: v[i] for k, v in lists.items()} if ok else None for i, ok in enumerate(scored.tolist())]
 
 
 def _autocast(device: torch.device, precision: str) -> contextlib.AbstractContextManager:

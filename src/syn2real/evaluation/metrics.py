@@ -57,6 +57,42 @@ def segment_depth_metrics(gt: torch.Tensor, pred: torch.Tensor, rows: torch.Tens
     }
 
 
+# Ground-truth depth ranges (m) of the per-range diagnostics; the last one is open.
+DEPTH_RANGES: tuple[float, ...] = (0.0, 5.0, 10.0, 20.0, 40.0, float("inf"))
+
+
+def range_names(edges: tuple[float, ...] = DEPTH_RANGES) -> list[str]:
+    """Column stems of the ranges: ``0_5``, ``5_10``, ..., ``40_inf``."""
+    return [f"{lo:g}_{hi:g}" for lo, hi in zip(edges[:-1], edges[1:])]
+
+
+def depth_range_sums(gt: torch.Tensor, pred: torch.Tensor, rows: torch.Tensor, num_rows: int,
+                     edges: tuple[float, ...] = DEPTH_RANGES) -> dict[str, torch.Tensor]:
+    """Per image and ground-truth depth range: pixel count and the sums of |gt-pred|/gt and ln(pred/gt).
+
+    Summed over many images and divided by the count, they give a range's pixel-pooled AbsRel and its log bias
+    (> 0: predicted too far), i.e. where the error sits: AbsRel is dominated by near pixels, RMSE by far ones.
+
+    Args:
+        gt, pred: valid pixels as for :func:`segment_depth_metrics`, shape (P,), metres, > 0.
+        rows: image of each pixel, shape (P,), int64 in [0, num_rows).
+        num_rows: number of images B.
+
+    Returns:
+        ``n_<r>``, ``abs_rel_sum_<r>``, ``log_ratio_sum_<r>`` for each range name ``<r>``, each (B,) float64.
+    """
+    gt, pred = gt.double(), pred.double()
+    which = torch.bucketize(gt, gt.new_tensor(edges[1:-1]), right=True)
+    zeros = torch.zeros(num_rows, dtype=torch.float64, device=gt.device)
+    out = {}
+    for r, name in enumerate(range_names(edges)):
+        inside = (which == r).double()
+        out[f"n_{name}"] = zeros.index_add(0, rows, inside)
+        out[f"abs_rel_sum_{name}"] = zeros.index_add(0, rows, inside * (gt - pred).abs() / gt)
+        out[f"log_ratio_sum_{name}"] = zeros.index_add(0, rows, inside * (pred / gt).log())
+    return out
+
+
 def compute_depth_metrics(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, float]:
     """The seven standard depth metrics on matching valid pixels (see :func:`segment_depth_metrics`).
 

@@ -15,6 +15,7 @@ from syn2real.config import load_params
 from syn2real.io import atomic_path
 from syn2real.errors import DataError
 from syn2real.evaluation.aggregate import condition_groups
+from syn2real.report import ranges
 from syn2real.report.figures import FIGURE_RUNS, qualitative_figure
 from syn2real.report.significance import render, significance_frame
 from syn2real.report.specs import TABLES
@@ -43,12 +44,16 @@ def condition_groups_for(source: str):
 
 def write_tables(metrics_dir: Path, out_dir: Path, replicate_seeds: tuple[int, ...], source: str,
                  resamples: int) -> list[Path]:
-    """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv), as
-    one atomic folder (it replaces `out_dir`); returns the paths."""
+    """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv) and the
+    error by depth range (depth_ranges.md / .csv), as one atomic folder (it replaces `out_dir`); returns the
+    paths."""
     files = {f"{spec.name}.{ext}": text for spec in TABLES
              for ext, text in build_table(spec, metrics_dir, replicate_seeds, source).items()}
-    frame = significance_frame(metrics_dir, condition_groups_for(source), resamples)
+    groups = condition_groups_for(source)
+    frame = significance_frame(metrics_dir, groups, resamples)
     files.update({f"significance.{ext}": text for ext, text in render(frame, resamples).items()})
+    by_range = ranges.render(ranges.range_frame(metrics_dir, groups))
+    files.update({f"depth_ranges.{ext}": text for ext, text in by_range.items()})
     with atomic_path(out_dir, directory=True) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text)
