@@ -6,8 +6,10 @@
 Each configuration runs in its own process (peak memory is its own): one FLOP-counted warm-up step (torch's
 FlopCounterMode: convolutions and matmuls, forward + backward), then the median of `--steps` timed steps.
 `HxW:B` sets the batch of one size (default `--batch`, 8). Rows carry the issue-3 reference (Manydepth's
-networks, forward + backward alone, batch 8 on the project's 2-core CPU: 1.21 s at 64x192, 2.66 s at 96x320)
-and the achieved GFLOP/s. A configuration that fails (e.g. out of memory) leaves a `failed` row and the
+networks, forward + backward alone, batch 8 on the project's 2-core CPU: 1.21 s at 64x192, 2.66 s at 96x320),
+the same reference re-measured in the same process, its steps alternating with ours (`baseline_networks_fp32_s`:
+our Manydepth network set's fp32 forward + backward alone, on CPU at those two sizes; the host is shared, so
+absolute seconds drift by +-15 % between runs while this ratio drifts less) and the achieved GFLOP/s. A configuration that fails (e.g. out of memory) leaves a `failed` row and the
 others still run. Writes reports/benchmarks/train_step.tsv.
 
 `--grid` instead times the first size under OMP_NUM_THREADS 1 / 2 x OMP_WAIT_POLICY default / PASSIVE and
@@ -19,8 +21,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import sys
+import time
 from pathlib import Path
+from typing import Callable
 
 import torch
 
@@ -30,8 +35,8 @@ from common import median_time, parse_size, peak_rss_mib, read_tsv, reports_dir,
 REFERENCE_S = {(64, 192, 8): 1.21, (96, 320, 8): 2.66}
 GRID = [("1", None), ("1", "PASSIVE"), ("2", None), ("2", "PASSIVE")]  # (threads, OMP_WAIT_POLICY)
 COLUMNS = ["height", "width", "batch", "precision", "device", "channels_last", "compile", "median_s", "min_s",
-           "reference_s", "speedup_vs_reference", "gflop_per_step", "gflop_per_s", "peak_rss_mib",
-           "peak_gpu_mib", "threads", "omp_wait_policy"]
+           "reference_s", "speedup_vs_reference", "baseline_networks_fp32_s", "speedup_vs_baseline",
+           "gflop_per_step", "gflop_per_s", "peak_rss_mib", "peak_gpu_mib", "threads", "omp_wait_policy"]
 
 
 def synthetic_batch(b: int, h: int, w: int, num_scales: int = 4) -> dict:
@@ -97,16 +102,51 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
         step()  # compilation happens here, outside the FLOP count and the timing
     with FlopCounterMode(display=False) as counter:
         step()  # also the warm-up
-    median, times = median_time(step, repeats=steps, warmup=0, sync=sync)
+    peak_rss = peak_rss_mib()  # before the baseline network set exists
+    baseline_fn = baseline_step(p["model"], h, w, batch_size) if REFERENCE_S.get((h, w, batch_size)) and not cuda \
+        else None
+    if baseline_fn is None:
+        median, times = median_time(step, repeats=steps, warmup=0, sync=sync)
+        baseline = ""
+    else:  # alternate the two, so both see the same share of whatever else the host runs
+        (median, times), (baseline, _) = interleaved_medians([step, baseline_fn], steps)
     gflop = counter.get_total_flops() / 1e9
     ref, speedup = reference_ratio(h, w, batch_size, median)
     return {"height": h, "width": w, "batch": batch_size, "precision": precision, "device": dev.type,
             "channels_last": train.channels_last, "compile": compile_, "median_s": round(median, 3),
             "min_s": round(min(times), 3), "reference_s": ref, "speedup_vs_reference": speedup,
             "gflop_per_step": round(gflop, 1), "gflop_per_s": round(gflop / median, 1),
-            "peak_rss_mib": round(peak_rss_mib(), 1),
+            "baseline_networks_fp32_s": round(baseline, 3) if baseline else "",
+            "speedup_vs_baseline": round(baseline / median, 2) if baseline else "",
+            "peak_rss_mib": round(peak_rss, 1),
             "peak_gpu_mib": round(torch.cuda.max_memory_allocated(dev) / 2**20, 1) if cuda else "",
             "threads": torch.get_num_threads(), "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "default")}
+
+
+def baseline_step(model_params, h: int, w: int, batch_size: int) -> Callable[[], None]:
+    """The issue's reference, to re-measure in this process: the same network set's fp32 forward+backward
+    alone (no loss, no optimizer; bench_models.py's step), warmed up once. Its ratio does not depend on how
+    busy the host was when the fixed reference seconds were taken."""
+    from bench_models import make_inputs, train_step
+
+    from syn2real.models import build_model
+
+    torch.manual_seed(0)
+    model = build_model(model_params, h, w, with_mono=True).train()
+    x = make_inputs(batch_size, h, w, channels_last=False)
+    train_step(model, x, "fp32", False)
+    return lambda: train_step(model, x, "fp32", False)
+
+
+def interleaved_medians(fns: list[Callable[[], object]], repeats: int) -> list[tuple[float, list[float]]]:
+    """(median, times) of each CPU function, timed in turn `repeats` times (a, b, a, b, ...)."""
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, out in zip(fns, times):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+    return [(statistics.median(t), t) for t in times]
 
 
 def child_argv(h: int, w: int, b: int, precision: str, args: argparse.Namespace) -> list[str]:
@@ -164,7 +204,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(row, flush=True)
     write_tsv("train_threads" if args.grid else "train_step", COLUMNS, rows,
               [f"median of {args.steps} steps after 1 FLOP-counted warm-up; one process per row; "
-               "reference = Manydepth networks' forward+backward alone, batch 8, project 2-core CPU"])
+               "reference = Manydepth networks' forward+backward alone, batch 8, project 2-core CPU; baseline = "
+               "the same network set's fp32 forward+backward re-measured in this process, alternating with the step"])
     return 1 if any(r[COLUMNS.index("median_s")] == "failed" for r in rows) else 0
 
 

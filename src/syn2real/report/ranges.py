@@ -81,7 +81,8 @@ def render(frame: pd.DataFrame) -> dict[str, str]:
             continue
         ranges = list(dict.fromkeys(part["range_m"]))
         pixels = part.drop_duplicates("range_m").set_index("range_m")["pixels"]
-        lines += [f"## {condition}", "", "| run | " + " | ".join(f"{r} m ({pixels[r]} px)" for r in ranges) + " |",
+        header = " | ".join(f"{r.replace('-inf', '+')} m ({pixels[r]} px)" for r in ranges)
+        lines += [f"## {condition}", "", f"| run | {header} |",
                   "|---|" + "---|" * len(ranges)]
         for run, rows in part.groupby("run", sort=False):
             cells = rows.set_index("range_m")
