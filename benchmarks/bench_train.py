@@ -7,10 +7,11 @@ Each configuration runs in its own process (peak memory is its own): one FLOP-co
 FlopCounterMode: convolutions and matmuls, forward + backward), then the median of `--steps` timed steps.
 `HxW:B` sets the batch of one size (default `--batch`, 8). Rows carry the issue-3 reference (Manydepth's
 networks, forward + backward alone, batch 8 on the project's 2-core CPU: 1.21 s at 64x192, 2.66 s at 96x320),
-the same reference re-measured in the same process, its steps alternating with ours (`baseline_networks_fp32_s`:
-our Manydepth network set's fp32 forward + backward alone, on CPU at those two sizes; the host is shared, so
-absolute seconds drift by +-15 % between runs while this ratio drifts less) and the achieved GFLOP/s. A configuration that fails (e.g. out of memory) leaves a `failed` row and the
-others still run. Writes reports/benchmarks/train_step.tsv.
+the same reference re-measured in the same process, its steps alternating with ours
+(`baseline_networks_fp32_s`: our Manydepth network set's fp32 forward + backward alone, on CPU at those two
+sizes; the host is shared, so absolute seconds drift by +-15 % between runs while this ratio drifts less) and
+the achieved GFLOP/s. A configuration that fails (e.g. out of memory) leaves a `failed` row and the others
+still run. Writes reports/benchmarks/train_step.tsv.
 
 `--grid` instead times the first size under OMP_NUM_THREADS 1 / 2 x OMP_WAIT_POLICY default / PASSIVE and
 writes reports/benchmarks/train_threads.tsv (`best_env` picks the fastest; run_all.py uses it).
@@ -103,8 +104,8 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
     with FlopCounterMode(display=False) as counter:
         step()  # also the warm-up
     peak_rss = peak_rss_mib()  # before the baseline network set exists
-    baseline_fn = baseline_step(p["model"], h, w, batch_size) if REFERENCE_S.get((h, w, batch_size)) and not cuda \
-        else None
+    has_reference = (h, w, batch_size) in REFERENCE_S and not cuda
+    baseline_fn = baseline_step(p["model"], h, w, batch_size) if has_reference else None
     if baseline_fn is None:
         median, times = median_time(step, repeats=steps, warmup=0, sync=sync)
         baseline = ""

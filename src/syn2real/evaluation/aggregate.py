@@ -26,6 +26,16 @@ def _group_order(groups: Iterable[str]) -> list[str]:
     return known + sorted(set(groups) - set(known))
 
 
+def group_members(labels: Iterable[str], groups: Callable[[str], Iterable[str]] = condition_groups
+                  ) -> dict[str, list[int]]:
+    """Positions of the images in each condition group (an image is in every group of its label)."""
+    members: dict[str, list[int]] = {}
+    for i, label in enumerate(labels):
+        for group in groups(str(label)):
+            members.setdefault(group, []).append(i)
+    return members
+
+
 def mean_metrics(rows: Sequence[Mapping[str, float]], suffix: str = "") -> dict[str, float]:
     """Mean of each metric over rows (images) plus ``count``.
 
@@ -57,10 +67,7 @@ def aggregate_rows(rows: Sequence[Mapping[str, float | str]],
     """
     if not rows:
         raise ValueError("no per-image rows to aggregate")
-    members: dict[str, list] = {}
-    for row in rows:
-        for group in groups(str(row["condition"])):
-            members.setdefault(group, []).append(row)
+    members = {g: [rows[i] for i in idx] for g, idx in group_members((r["condition"] for r in rows), groups).items()}
     order = _group_order(members)
     result: dict = {g: mean_metrics(members[g]) for g in order}
     result["all"] = mean_metrics(rows)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from syn2real.evaluation.aggregate import condition_groups
+from syn2real.evaluation.aggregate import condition_groups, group_members
 from syn2real.evaluation.metrics import range_names
 from syn2real.report.specs import TABLES
 
@@ -35,10 +35,7 @@ def pooled_ranges(per_image: pd.DataFrame, groups=condition_groups) -> pd.DataFr
         groups: label -> condition groups (an image counts in each, as the metrics JSON).
     """
     out = []
-    members: dict[str, list[int]] = {}
-    for i, label in enumerate(per_image["condition"].astype(str)):
-        for g in groups(label):
-            members.setdefault(g, []).append(i)
+    members = group_members(per_image["condition"], groups)
     for group in (g for g in CONDITIONS if g in members):
         part = per_image.iloc[members[group]]
         for name in range_names():
