@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 
@@ -27,6 +28,33 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "gpu" in item.keywords:
             item.add_marker(skip)
+
+
+class ModuleTmp:
+    """`tmp_path_factory.mktemp` for one test module's shared fixtures, all under one removable folder."""
+
+    def __init__(self, root: Path):
+        self.root = root
+
+    def mktemp(self, name: str) -> Path:
+        index = sum(1 for _ in self.root.glob(f"{name}*"))  # numbered, as pytest's: repeated names don't clash
+        path = self.root / f"{name}{index}"
+        path.mkdir(parents=True)
+        return path
+
+
+@pytest.fixture(scope="module")
+def module_tmp(tmp_path_factory, request) -> Iterator[ModuleTmp]:
+    """Folders for a module's shared fixtures, removed once the module's tests are done and all passed.
+
+    pytest otherwise keeps every module fixture's folder to the end of the session; the DAG runs leave
+    checkpoints and DVC caches of hundreds of MB each, and their sum once filled a CI disk.
+    """
+    failed_before = request.session.testsfailed
+    root = tmp_path_factory.mktemp(request.module.__name__.rsplit(".", 1)[-1])
+    yield ModuleTmp(root)
+    if request.session.testsfailed == failed_before:
+        shutil.rmtree(root, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
@@ -55,4 +83,7 @@ def copy_repo(dest: Path) -> Path:
            "GIT_COMMITTER_EMAIL": "t@t"}
     for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "copy"]):
         subprocess.run(cmd, cwd=dest, check=True, env=env, capture_output=True)
+    # Outputs hard-linked to the DVC cache instead of copied (DVC makes them read-only): a tiny DAG's weights
+    # take ~370 MB once instead of twice. `config.local` is git-ignored, so the copy stays clean.
+    (dest / ".dvc" / "config.local").write_text("[cache]\n    type = \"reflink,hardlink,copy\"\n")
     return dest

@@ -72,8 +72,8 @@ def make_world(root: Path, *, weights: bool = True) -> World:
 
 
 @pytest.fixture(scope="module")
-def world(tmp_path_factory) -> World:
-    return make_world(tmp_path_factory.mktemp("world"))
+def world(module_tmp) -> World:
+    return make_world(module_tmp.mktemp("world"))
 
 
 def error_of(argv: list[str], capsys) -> str:
@@ -261,13 +261,13 @@ def test_missing_params_file(world, tmp_path, capsys):
 
 
 @pytest.fixture(scope="module")
-def foreign(world, tmp_path_factory) -> dict[str, Path]:
+def foreign(world, module_tmp) -> dict[str, Path]:
     """Weights folders that must not load: missing, incomplete, mixed architectures, not Manydepth."""
     import torch
 
     from syn2real.models.resnet import ResnetEncoder
 
-    base = tmp_path_factory.mktemp("foreign")
+    base = module_tmp.mktemp("foreign")
     folders = {name: base / name for name in ("missing", "incomplete", "mixed", "monodepth2", "no_mono")}
     for name in list(folders)[1:]:
         shutil.copytree(world.weights, folders[name])

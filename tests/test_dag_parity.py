@@ -13,8 +13,8 @@ from syn2real.stages import params_tool
 
 
 @pytest.fixture(scope="module")
-def graphs(tmp_path_factory):
-    root = copy_repo(tmp_path_factory.mktemp("parity"))
+def graphs(module_tmp):
+    root = copy_repo(module_tmp.mktemp("parity"))
     return root, dag.dvc_graph(root), dag.snakemake_graph(root)
 
 

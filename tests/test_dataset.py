@@ -25,8 +25,8 @@ JITTER = dict(brightness=0.2, contrast=0.2, saturation=0.2, hue=0.1)
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory) -> tuple[pd.DataFrame, Path]:
-    raw = tmp_path_factory.mktemp("raw") / "ds"
+def data(module_tmp) -> tuple[pd.DataFrame, Path]:
+    raw = module_tmp.mktemp("raw") / "ds"
     write_fake_raw(raw, {"a": "day", "b": "night"}, frames=5, height=STORED[0], width=STORED[1])
     frames = pd.read_csv(raw / "frames.csv", dtype={"scene": str})
     samples = index_lib.build_samples(frames, "lidar")

@@ -75,14 +75,14 @@ def test_run_evaluation_raw_vs_median_and_skips_images_without_gt():
 
 
 @pytest.fixture(scope="module")
-def saved_model(tmp_path_factory):
+def saved_model(module_tmp):
     """A random-weight model at 64 x 96 and its Manydepth weights folder (built once: it is the slow part)."""
     from syn2real.config import load_params
     from syn2real.models import build_model, save_weights_folder
 
     torch.manual_seed(0)
     model = build_model(load_params(PARAMS)["model"], 64, 96, with_mono=False).eval()
-    folder = tmp_path_factory.mktemp("weights") / "day"
+    folder = module_tmp.mktemp("weights") / "day"
     save_weights_folder(model, folder, 64, 96)
     return model, folder
 

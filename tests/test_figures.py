@@ -147,12 +147,12 @@ def test_consistency_map_equals_formula(denominator):
 
 
 @pytest.fixture(scope="module")
-def tiny_world(tmp_path_factory):
+def tiny_world(module_tmp):
     from syn2real.config import load_params
     from syn2real.models import build_model, save_weights_folder
     from syn2real.stages import generate, split
 
-    root = tmp_path_factory.mktemp("figs")
+    root = module_tmp.mktemp("figs")
     tiny = deep_merge(read_yaml(REPO / "params.yaml"), read_yaml(REPO / "params/tiny.yaml"))
     tiny["world"]["presets"]["nuscenes"].update(scenes=4, frames_per_scene=4)
     tiny["world"]["presets"]["nuscenes"]["conditions"] = {"day": 0.25, "night": 0.5, "rain": 0.25}

@@ -260,8 +260,8 @@ def test_state_dicts_match_manydepth_key_listing():
 
 
 @pytest.fixture(scope="module")
-def saved(model, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("weights") / "w"
+def saved(model, module_tmp):
+    folder = module_tmp.mktemp("weights") / "w"
     save_weights_folder(model, folder, H, W)
     return folder
 

@@ -59,9 +59,9 @@ def digests(root: Path) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    dvc_root = tiny_copy(tmp_path_factory.mktemp("dvc"))
-    smk_root = tiny_copy(tmp_path_factory.mktemp("smk"))
+def runs(module_tmp):
+    dvc_root = tiny_copy(module_tmp.mktemp("dvc"))
+    smk_root = tiny_copy(module_tmp.mktemp("smk"))
     # Side by side: most of a tiny stage is single-threaded Python start-up, and each tool still gives torch
     # the same thread count as alone, so the outputs stay bit-identical.
     dvc_log, smk_log = run_together([(["dvc", "repro"], dvc_root),

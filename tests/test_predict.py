@@ -14,12 +14,12 @@ PARAMS = str(Path(__file__).resolve().parents[1] / "params.yaml")
 
 
 @pytest.fixture(scope="module")
-def weights(tmp_path_factory):
+def weights(module_tmp):
     from syn2real.config import load_params
     from syn2real.models import build_model, save_weights_folder
 
     torch.manual_seed(0)
-    folder = tmp_path_factory.mktemp("w") / "day"
+    folder = module_tmp.mktemp("w") / "day"
     save_weights_folder(build_model(load_params(PARAMS)["model"], 64, 96, with_mono=True), folder, 64, 96)
     return folder
 

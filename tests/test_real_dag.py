@@ -79,9 +79,9 @@ def write_translations(root: Path, train_csv: Path) -> int:
 
 
 @pytest.fixture(scope="module")
-def nuscenes_dag(tmp_path_factory):
+def nuscenes_dag(module_tmp):
     """`dvc repro` of the whole tiny DAG over fake nuScenes and DrivingStereo roots; tests inspect it."""
-    ws = tmp_path_factory.mktemp("real_dag")
+    ws = module_tmp.mktemp("real_dag")
     root, ds_root = ws / "nuscenes", ws / "drivingstereo"
     write_fake_nuscenes(root, SCENES)
     write_fake_drivingstereo(ds_root, size=(800, 1762))  # the real full size, as the index declares

@@ -111,9 +111,9 @@ def test_doctor_reports_an_invalid_params_file(tmp_path, capsys, monkeypatch):
 
 
 @pytest.fixture(scope="module")
-def tiny_repo(tmp_path_factory) -> Path:
+def tiny_repo(module_tmp) -> Path:
     """A temp git copy of the repository switched to the tiny profile (the DAG as a user would run it)."""
-    root = copy_repo(tmp_path_factory.mktemp("repo"))
+    root = copy_repo(module_tmp.mktemp("repo"))
     run(["syn2real", "params", "use", "params/tiny.yaml"], root)
     run(["git", "commit", "-qam", "tiny profile"], root)
     return root

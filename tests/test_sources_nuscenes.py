@@ -35,8 +35,8 @@ def _build(tmp: Path, **kwargs) -> tuple[dict, Path]:
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    return _build(tmp_path_factory.mktemp("ns"))
+def built(module_tmp):
+    return _build(module_tmp.mktemp("ns"))
 
 
 def test_split_counts_and_static_filter(built):

@@ -20,8 +20,8 @@ SPLIT = SplitParams(seed=0, min_speed_mps=0.5,
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("rc")
+def built(module_tmp):
+    tmp = module_tmp.mktemp("rc")
     stamps = write_fake_robotcar(tmp / "robotcar", image_size=(64, 48))
     return rcar.build_index(tmp / "robotcar", SPLIT, "robotcar", tmp / "index" / "gt"), tmp / "index", stamps
 

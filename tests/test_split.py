@@ -22,8 +22,8 @@ SCENES = {**{f"s-{i:02d}": "day" for i in range(8)}, **{f"n-{i:02d}": "night" fo
 
 
 @pytest.fixture(scope="module")
-def raw(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("raw") / "nuscenes"
+def raw(module_tmp) -> Path:
+    root = module_tmp.mktemp("raw") / "nuscenes"
     write_fake_raw(root, SCENES, frames=6, height=16, width=32, fps=FPS, speed_mps=SPEED,
                    stopped=[("s-00", 2), ("s-00", 3)])
     return root

@@ -42,12 +42,12 @@ def noise():
 
 
 @pytest.fixture(scope="module")
-def generated(tmp_path_factory):
+def generated(module_tmp):
     """The tiny preset written twice into two folders."""
     world = tiny_world(nuscenes=tiny_preset())
     outs = []
     for k in range(2):
-        out = tmp_path_factory.mktemp(f"gen{k}")
+        out = module_tmp.mktemp(f"gen{k}")
         write_preset(out, "nuscenes", world.presets["nuscenes"], world, progress=False)
         outs.append(out)
     return outs
