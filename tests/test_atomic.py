@@ -60,6 +60,27 @@ def test_exception_inside_atomic_folder_keeps_old_folder(tmp_path):
     assert sorted(p.name for p in target.iterdir()) == ["val.csv"] and temps(tmp_path) == []
 
 
+def test_torch_save_on_a_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, monkeypatch):
+    """torch.save raises RuntimeError, not OSError, when the disk fills mid-write (the CI disk once did)."""
+    import torch
+
+    target = tmp_path / "state.pt"
+    sio.write_text(target, "previous state")
+
+    def full_disk_save(obj, path):
+        Path(path).write_bytes(b"PK half a zip")
+        raise RuntimeError("[enforce fail at inline_container.cc:672] . unexpected pos 66512960 vs 66512856")
+
+    monkeypatch.setattr(torch, "save", full_disk_save)
+    with pytest.raises(UserError, match=r"writing '.*state.pt' failed \(.*unexpected pos.*\); \d+ MB are free"):
+        with sio.atomic_path(target) as tmp:
+            torch.save({"w": 1}, tmp)
+    assert target.read_text() == "previous state" and temps(tmp_path) == []
+    with pytest.raises(RuntimeError, match="^shape mismatch$"):  # other RuntimeErrors pass through unchanged
+        with sio.atomic_path(target) as tmp:
+            raise RuntimeError("shape mismatch")
+
+
 def test_failed_rename_puts_the_old_folder_back(tmp_path, monkeypatch):
     target = tmp_path / "index"
     with sio.atomic_path(target, directory=True) as tmp:

@@ -30,6 +30,19 @@ def _explain_os_error(err: OSError, path: Path) -> UserError:
     return UserError(f"cannot write '{path}': {err}")
 
 
+# torch.save reports a failed write (full disk, quota) as a RuntimeError from its C++ zip writer, not as an
+# OSError; these are the messages it uses (seen on a CI disk that filled: "unexpected pos N vs M").
+_TORCH_WRITE_FAILURE = re.compile(r"unexpected pos|iostream error|PytorchStreamWriter failed|file write failed")
+
+
+def _explain_torch_write_failure(err: RuntimeError, path: Path) -> UserError:
+    free_mb = shutil.disk_usage(path.parent).free / 2**20
+    first_line = str(err).strip().splitlines()[-1][:200]
+    return UserError(f"writing '{path}' failed ({first_line}); {free_mb:.0f} MB are free on its disk, and a full "
+                     f"disk is the usual cause: free some space (e.g. `dvc gc`, remove old runs under models/) "
+                     f"and rerun. Nothing was left behind.")
+
+
 @contextlib.contextmanager
 def atomic_path(target: str | Path, *, directory: bool = False) -> Iterator[Path]:
     """Yield a temporary path; on success it replaces `target`, on any error it is removed.
@@ -52,6 +65,10 @@ def atomic_path(target: str | Path, *, directory: bool = False) -> Iterator[Path
         remove_stale_temps(target)
     except OSError as err:
         raise _explain_os_error(err, target) from err
+    except RuntimeError as err:
+        if not _TORCH_WRITE_FAILURE.search(str(err)):
+            raise
+        raise _explain_torch_write_failure(err, target) from err
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
