@@ -1,6 +1,6 @@
 """Pipeline overheads: no-op `dvc repro` time and which stages rerun after a one-key params change.
 
-    python benchmarks/bench_dvc.py            # tiny profile in a temporary git copy (about 2 minutes)
+    python benchmarks/bench_dvc.py            # tiny profile in a temporary git copy (about 3 minutes)
     python benchmarks/bench_dvc.py --in-place # no-op timing only, on this checkout (after a `dvc repro`)
     python benchmarks/bench_dvc.py --quick    # smoke: `dvc status` / `snakemake -n` in a copy (seconds)
 
@@ -40,7 +40,8 @@ def reruns_after(root: Path, key: str, value: str) -> tuple[list[str], list[str]
     original = (root / "params.yaml").read_text()
     sh(["syn2real", "params", "use", "--set", f"{key}={value}"], root)
     stale = sorted(json.loads(sh(["dvc", "status", "--json"], root) or "{}"))
-    dry = sh(["snakemake", "--cores", "2", "-n", "--rerun-triggers", "params", "tables"], root)
+    # The target goes first: --rerun-triggers takes several values and would swallow a target after it.
+    dry = sh(["snakemake", "tables", "--cores", "2", "-n", "--rerun-triggers", "params"], root)
     rules = sorted(f"{r}x{n}" for r, n in re.findall(r"^(\w+)\s+(\d+)$", dry, flags=re.M) if r != "total")
     (root / "params.yaml").write_text(original)
     return stale, rules
@@ -79,7 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         sh(["syn2real", "params", "use", "params/tiny.yaml"], root)
         sh(["git", "commit", "-qam", "tiny"], root)
         sh(["dvc", "repro"], root)
-        sh(["snakemake", "--cores", "2", "--touch", "tables", "world_figure"], root)
+        # A real Snakemake run over the same outputs (byte-identical), not --touch: only a run records the
+        # params provenance that Snakemake's rerun triggers compare against.
+        sh(["snakemake", "--cores", "2", "--forceall", "tables", "world_figure"], root)
         noop, runs = median_time(lambda: sh(["dvc", "repro"], root), repeats=args.repeats)
         rows = [["dvc repro (no-op, tiny DAG)", f"{noop:.2f}", " ".join(f"{t:.2f}" for t in runs), ""]]
         for key, value in KEYS.items():

@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
 ENV = {**os.environ, "DVC_NO_ANALYTICS": "1", "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}",
        "SYN2REAL_NO_STAGE_LOG": "1"}
-COMPARED = ("data/raw", "data/index", "data/paired", "data/prior", "reports/metrics", "reports/tables")
+COMPARED = ("data/raw", "data/index", "data/paired", "data/prior", "models", "reports/metrics", "reports/tables")
 
 
 def run(cmd: list[str], cwd: Path, timeout: int = 600) -> str:

@@ -39,12 +39,12 @@ CHAIN_SCRIPT = ("import sys\nfrom syn2real.cli import main\n"
 
 
 def compared_files(root: Path) -> dict[str, bytes]:
-    """Everything the chain wrote that must not depend on the process: data, weights, metrics
-    (train.json is left out: it records wall-clock times)."""
+    """Everything the chain wrote that must not depend on the process: data, weights and their train.json
+    summaries, metrics."""
     files = {}
     for top in ("data", "models", "reports"):
         for path in sorted((root / top).rglob("*")):
-            if path.is_file() and path.name != "train.json":
+            if path.is_file():
                 files[str(path.relative_to(root))] = path.read_bytes()
     return files
 

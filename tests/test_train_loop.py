@@ -123,10 +123,12 @@ def test_sigterm_saves_state_and_resume_matches(tmp_path):
 def test_finished_run_leaves_no_state_and_a_rerun_trains_again(tmp_path):
     first = _train(tmp_path / "a", tmp_path / "s")
     assert first.resumed_from_step == 0 and not (tmp_path / "s").exists()  # the state was only for resuming
+    before = {p.name: p.read_bytes() for p in (tmp_path / "a").iterdir()}
     (tmp_path / "a" / "net.pth").unlink()
     again = _train(tmp_path / "a", tmp_path / "s")  # e.g. `dvc repro -f`, or DVC saw changed code
     assert again.resumed_from_step == 0 and again.steps == first.steps and again.wall_s > 0
-    assert (tmp_path / "a" / "net.pth").is_file()
+    # the same bytes, train.json included (no wall-clock times in it): a forced rerun restales nothing after it
+    assert {p.name: p.read_bytes() for p in (tmp_path / "a").iterdir()} == before
 
 
 def test_changed_config_starts_fresh(tmp_path):

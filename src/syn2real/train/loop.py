@@ -3,7 +3,8 @@
 `fit` runs any objective (see `objectives.base`): seeding and deterministic mode, Adam + StepLR (stepped per
 epoch), autocast by `train.precision`, channels-last, optional `torch.compile`, data parallelism over torchrun
 processes, a tqdm bar, a per-term `curves.tsv` and a `train.json` summary, and resume state written every
-`train.checkpoint_every` steps, every epoch and on SIGTERM.
+`train.checkpoint_every` steps, every epoch and on SIGTERM. `train.json` holds no wall-clock times (they go to
+stderr and stage_times.tsv): a rerun writes the same bytes, so a forced rerun does not restale what follows.
 
 Bit-exact resume rests on three rules: the data order is a pure function of (seed, epoch) (a seeded
 DistributedSampler; done steps are skipped), every sample's augmentation randomness is seeded from
@@ -17,6 +18,7 @@ import dataclasses
 import math
 import random
 import signal
+import sys
 import time
 from pathlib import Path
 from typing import Any, Iterator
@@ -344,6 +346,8 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
     result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
     if info.main:
         _export(objective, run, result, Path(out_dir), params, summary or {}, config)
+        print(f"{result.steps} steps ({seen} samples) in {wall:.1f} s: {result.samples_per_s:.2f} samples/s",
+              file=sys.stderr)
     distributed.barrier(info)
     if info.main:
         checkpoint.clear_state(state_dir)
@@ -372,6 +376,5 @@ def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params:
         write_text(tmp / "curves.tsv", curves_tsv(run.curves))
         write_json(tmp / "train.json", {
             "steps": result.steps, "epochs": result.epochs, "final": result.final,
-            "wall_s": round(result.wall_s, 3), "samples_per_s": round(result.samples_per_s, 3),
             "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,
             "train": dataclasses.asdict(params), "config": config, **summary})

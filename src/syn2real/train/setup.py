@@ -71,8 +71,9 @@ def state_dir(args: argparse.Namespace) -> Path:
 
 
 def file_digest(*paths: Path) -> str:
-    """Content hash of input files (index tables, weights) so changed inputs restart training."""
-    return tree_digest(*paths, skip=frozenset({"curves.tsv", "train.json"}))[:16]
+    """Content hash of input files (index tables, weights) so changed inputs restart training. Snakemake's
+    marker in folder outputs is left out, so both runners record the same digest."""
+    return tree_digest(*paths, skip=frozenset({"curves.tsv", "train.json", ".snakemake_timestamp"}))[:16]
 
 
 def sections(params: dict[str, Any], *names: str) -> dict[str, Any]:
