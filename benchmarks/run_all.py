@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import REPO, child_env, write_tsv  # noqa: E402
+from common import REPO, child_env, read_tsv, write_tsv  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
@@ -115,6 +115,16 @@ def run_step(step: Step, env: dict[str, str | None]) -> tuple[int, float]:
     return code, time.perf_counter() - start
 
 
+def with_earlier_rows(rows: list[list[object]], summary: Path, columns: list[str]) -> list[list[object]]:
+    """`rows` of the steps just run, in the plan's order, after the earlier summary's rows of the other steps,
+    so an --only rerun of one step keeps the record of the rest."""
+    ran = {r[0] for r in rows}
+    earlier = [[old[c] for c in columns] for old in (read_tsv(summary) if summary.is_file() else [])
+               if old["step"] not in ran]
+    order = {s.name: k for k, s in enumerate(plan(False, "cpu", None, None))}
+    return sorted(earlier + rows, key=lambda r: order.get(str(r[0]), len(order)))
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="short smoke of every benchmark")
@@ -138,8 +148,12 @@ def main(argv: list[str] | None = None) -> int:
         rows.append([s.name, "ok" if code == 0 else f"FAILED (exit {code})", round(wall, 1), shown,
                      f"benchmarks/{s.script} {' '.join(s.args)}"])
     os.environ["SYN2REAL_BENCH_DIR"] = str(bench_dir)
-    write_tsv("summary", ["step", "status", "wall_s", "env", "command"], rows,
-              ["quick smoke: numbers are not measurements" if args.quick else "full suite"])
+    partial = bool(args.only or args.skip)
+    columns = ["step", "status", "wall_s", "env", "command"]
+    write_tsv("summary", columns, with_earlier_rows(rows, bench_dir / "summary.tsv", columns) if partial else rows,
+              ["quick smoke: numbers are not measurements" if args.quick else
+               "partial run: the rows of steps it did not run are from the earlier summary" if partial else
+               "full suite"])
     failed = [r[0] for r in rows if r[1] != "ok"]
     print(f"\n{len(rows) - len(failed)}/{len(rows)} benchmarks ok" + (f"; failed: {failed}" if failed else "")
           + f"; tables in {bench_dir}")

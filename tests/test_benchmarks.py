@@ -22,3 +22,17 @@ def test_interleaved_medians_alternate_and_take_each_median(monkeypatch):
     assert calls == ["a", "b", "a", "b", "a", "b"]
     assert a_times == [1.0, 1.5, 0.5] and a_med == 1.0
     assert b_times == [2.0, 4.0, 6.0] and b_med == 4.0
+
+
+def test_partial_run_keeps_the_earlier_summary_rows_of_steps_it_did_not_run(tmp_path, monkeypatch):
+    import common
+    import run_all
+
+    monkeypatch.setenv("SYN2REAL_BENCH_DIR", str(tmp_path))
+    columns = ["step", "status", "wall_s", "env", "command"]
+    common.write_tsv("summary", columns, [["world", "ok", 14.4, "", "w"], ["train", "ok", 433.3, "", "t"],
+                                          ["dvc", "FAILED (exit 1)", 98.5, "", "d"]])
+    merged = run_all.with_earlier_rows([["dvc", "ok", 97.0, "", "d"]], tmp_path / "summary.tsv", columns)
+    assert merged == [["world", "ok", "14.4", "", "w"], ["train", "ok", "433.3", "", "t"], ["dvc", "ok", 97.0, "", "d"]]
+    assert run_all.with_earlier_rows([["eval", "ok", 1.0, "", "e"]], tmp_path / "missing.tsv", columns) == \
+        [["eval", "ok", 1.0, "", "e"]]
