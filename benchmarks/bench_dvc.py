@@ -1,6 +1,6 @@
 """Pipeline overheads: no-op `dvc repro` time and which stages rerun after a one-key params change.
 
-    python benchmarks/bench_dvc.py            # tiny profile in a temporary git copy (about 3 minutes)
+    python benchmarks/bench_dvc.py            # tiny profile in a temporary git copy (about 4 minutes)
     python benchmarks/bench_dvc.py --in-place # no-op timing only, on this checkout (after a `dvc repro`)
     python benchmarks/bench_dvc.py --quick    # smoke: `dvc status` / `snakemake -n` in a copy (seconds)
 
@@ -42,7 +42,8 @@ def reruns_after(root: Path, key: str, value: str) -> tuple[list[str], list[str]
     stale = sorted(json.loads(sh(["dvc", "status", "--json"], root) or "{}"))
     # The target goes first: --rerun-triggers takes several values and would swallow a target after it.
     dry = sh(["snakemake", "tables", "--cores", "2", "-n", "--rerun-triggers", "params"], root)
-    rules = sorted(f"{r}x{n}" for r, n in re.findall(r"^(\w+)\s+(\d+)$", dry, flags=re.M) if r != "total")
+    # Snakemake prints its job table twice (before and after the job list): a set.
+    rules = sorted({f"{r}x{n}" for r, n in re.findall(r"^(\w+)\s+(\d+)$", dry, flags=re.M) if r != "total"})
     (root / "params.yaml").write_text(original)
     return stale, rules
 
@@ -88,7 +89,10 @@ def main(argv: list[str] | None = None) -> int:
         for key, value in KEYS.items():
             stale, rules = reruns_after(root, key, value)
             rows.append([f"set {key}={value}", "", "dvc stale: " + ",".join(stale), "snakemake: " + ",".join(rules)])
-        write_tsv("dvc", ["what", "median_s", "detail", "snakemake"], rows, ["target: no-op dvc repro < 5 s"])
+        write_tsv("dvc", ["what", "median_s", "detail", "snakemake"], rows,
+                  ["target: no-op dvc repro < 5 s",
+                   "dvc status names the stages whose own params changed (dvc repro then reruns what follows "
+                   "them); snakemake -n lists every job it would rerun, downstream included"])
     return 0
 
 

@@ -1,6 +1,6 @@
 """Run every benchmark in sequence and write their tables under reports/benchmarks/.
 
-    python benchmarks/run_all.py             # full suite (measured: about 17 min on this 2-core CPU)
+    python benchmarks/run_all.py             # full suite (measured: about 19 min on this 2-core CPU)
     python benchmarks/run_all.py --quick     # smoke of every benchmark (~2-3 min), tables in quick/
     python benchmarks/run_all.py --list      # print the plan only
     python benchmarks/run_all.py --only train eval  |  --skip dvc  |  --device cuda
