@@ -37,8 +37,8 @@ _TORCH_WRITE_FAILURE = re.compile(r"unexpected pos|iostream error|PytorchStreamW
 
 def _explain_torch_write_failure(err: RuntimeError, path: Path) -> UserError:
     free_mb = shutil.disk_usage(path.parent).free / 2**20
-    first_line = str(err).strip().splitlines()[-1][:200]
-    return UserError(f"writing '{path}' failed ({first_line}); {free_mb:.0f} MB are free on its disk, and a full "
+    message = str(err).strip().splitlines()[-1][:200]  # torch puts the reason on the last line
+    return UserError(f"writing '{path}' failed ({message}); {free_mb:.0f} MB are free on its disk, and a full "
                      f"disk is the usual cause: free some space (e.g. `dvc gc`, remove old runs under models/) "
                      f"and rerun. Nothing was left behind.")
 
