@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import pytest
 import yaml
@@ -126,3 +127,24 @@ def test_params_use_round_trip_keeps_the_file_byte_for_byte(tmp_path, repo_root)
     assert "    seeds: [2, 3]  " in path.read_text() and validate_all(read_yaml(path))["dag"].replicates.seeds == (2, 3)
     params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[]"])
     assert path.read_text() == original
+
+
+
+PROFILES = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "params").glob("*.yaml"))
+
+
+def test_the_shipped_profiles_are_found():
+    assert {"tiny", "nuscenes", "robotcar", "long_schedule"} <= set(PROFILES)
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_every_shipped_profile_merges_into_valid_params(profile, raw, repo_root):
+    """A profile that names a key params.yaml no longer has (or a bad value) fails here, not in a user's run."""
+    override = read_yaml(repo_root / "params" / f"{profile}.yaml")
+    parsed = validate_all(deep_merge(raw, override))
+    for section, values in override.items():
+        if section == "dag" or not isinstance(values, dict):
+            continue
+        for key, value in values.items():
+            if not isinstance(value, (dict, list)):
+                assert getattr(parsed[section], key) == value, (profile, section, key)
