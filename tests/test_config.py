@@ -129,7 +129,6 @@ def test_params_use_round_trip_keeps_the_file_byte_for_byte(tmp_path, repo_root)
     assert path.read_text() == original
 
 
-
 PROFILES = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "params").glob("*.yaml"))
 
 
