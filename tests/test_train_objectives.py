@@ -57,11 +57,11 @@ def test_day_objective_terms_and_gradients():
     terms = obj.step(_batch())
     assert list(terms) == ["photo_multi", "photo_mono", "smooth_multi", "smooth_mono", "consistency", "velocity",
                            "pose_gt", "loss"]
-    assert float(terms["pose_gt"]) == 0  # predicted-pose warping: no pose supervision
+    assert terms["pose_gt"].item() == 0  # predicted-pose warping: no pose supervision
     assert all(torch.isfinite(v) for v in terms.values())
     torch.testing.assert_close(terms["loss"], sum(v for k, v in terms.items() if k != "loss"))
     # velocity: | |t_pred| - 0.5 | with t_pred ~ 0 at init is close to 0.02 * 0.5
-    assert 0.0 < float(terms["velocity"].detach()) <= 0.02 * 0.5 + 1e-3
+    assert 0.0 < terms["velocity"].detach().item() <= 0.02 * 0.5 + 1e-3
     terms["loss"].backward()
     for name in ("encoder", "depth", "pose_encoder", "pose", "mono_encoder", "mono_depth"):
         assert _grad_norm(obj.trainable[name]) > 0, name
@@ -73,7 +73,7 @@ def test_day_teacher_freezing_stops_teacher_and_pose_gradients():
     obj.train_mode()
     terms = obj.step(_batch())
     terms["loss"].backward()
-    assert float(terms["photo_mono"]) == 0 and float(terms["velocity"]) == 0
+    assert terms["photo_mono"].item() == 0 and terms["velocity"].item() == 0
     assert not obj.trainable["mono_encoder"].training
     for name in ("mono_encoder", "mono_depth", "pose_encoder", "pose"):
         assert _grad_norm(obj.trainable[name]) == 0, name
@@ -89,7 +89,7 @@ def test_sa_frozen_day_model_gets_no_gradient():
     terms = obj.step(_batch())
     assert set(terms) == {"depth", "cv", "rot", "trans", "feat", "loss"}
     assert all(torch.isfinite(v) for v in terms.values())
-    assert float(terms["cv"]) > 0 and float(terms["feat"]) == 0  # w_feat = 0: not even computed
+    assert terms["cv"].item() > 0 and terms["feat"].item() == 0  # w_feat = 0: not even computed
     terms["loss"].backward()
     assert all(p.grad is None and not p.requires_grad for p in day.parameters())
     assert _grad_norm(student.encoder) > 0 and _grad_norm(student.depth) > 0
@@ -108,7 +108,7 @@ def test_sa_identical_student_and_teacher_on_same_images_gives_zero_distillation
         batch[("color_aug", f, 0)] = batch[("color", f, 0)]
     terms = obj.step(batch)
     for name in ("depth", "cv", "rot", "trans", "feat"):
-        assert float(terms[name]) == pytest.approx(0.0, abs=1e-6), name
+        assert terms[name].item() == pytest.approx(0.0, abs=1e-6), name
 
 
 @pytest.mark.parametrize("prior", ["kl", "gan"])
@@ -120,7 +120,7 @@ def test_ra_frozen_models_get_no_gradient(prior):
     obj.train_mode()
     terms = obj.step(_batch(("day", "night")))
     assert set(terms) == {"cd", "prior", "cv", "rot", "trans", "loss"}
-    assert all(torch.isfinite(v) for v in terms.values()) and float(terms["prior"]) != 0
+    assert all(torch.isfinite(v) for v in terms.values()) and terms["prior"].item() != 0
     terms["loss"].backward()
     for frozen in (day, sa):
         assert all(p.grad is None for p in frozen.parameters())
@@ -153,9 +153,9 @@ def test_ra_batch_norm_mode_decides_whether_statistics_move(batch_norm):
     # Same weights and images: with the SA model's statistics the student starts exactly at its teacher; with
     # batch statistics it already differs before any update.
     if batch_norm == "frozen":
-        assert float(terms["cd"]) == pytest.approx(0.0, abs=1e-6)
+        assert terms["cd"].item() == pytest.approx(0.0, abs=1e-6)
     else:
-        assert float(terms["cd"]) > 1e-3
+        assert terms["cd"].item() > 1e-3
 
 
 def test_ra_no_adverse_sample_means_no_prior_term():
@@ -163,7 +163,7 @@ def test_ra_no_adverse_sample_means_no_prior_term():
     obj = RAObjective(student, sa, day, RA, RAVariant(reweight=False, prior="kl"), prior=PRIOR,
                       dist_day=torch.full((10,), 0.1), num_scales=4, cv_edge_mask="fixed", static_camera_p=0.0,
                       zero_pose_p=0.0, height=H, width=W, lr=1e-3)
-    assert float(obj.step(_batch(("day", "day")))["prior"]) == 0.0
+    assert obj.step(_batch(("day", "day")))["prior"].item() == 0.0
 
 
 def test_day_ground_truth_warping_supervises_the_pose_net():
@@ -174,7 +174,7 @@ def test_day_ground_truth_warping_supervises_the_pose_net():
     obj.on_epoch_start(0)
     obj.train_mode()
     terms = obj.step(_batch())
-    assert float(terms["pose_gt"]) > 0 and torch.isfinite(terms["loss"])
+    assert terms["pose_gt"].item() > 0 and torch.isfinite(terms["loss"])
     terms["loss"].backward()
     assert _grad_norm(obj.trainable["pose"]) > 0
 
