@@ -129,7 +129,8 @@ def test_params_use_round_trip_keeps_the_file_byte_for_byte(tmp_path, repo_root)
     assert path.read_text() == original
 
 
-PROFILES = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "params").glob("*.yaml"))
+PROFILE_DIR = Path(__file__).resolve().parents[1] / "params"
+PROFILES = sorted(p.stem for p in PROFILE_DIR.glob("*.yaml"))
 
 
 def test_the_shipped_profiles_are_found():
@@ -137,9 +138,9 @@ def test_the_shipped_profiles_are_found():
 
 
 @pytest.mark.parametrize("profile", PROFILES)
-def test_every_shipped_profile_merges_into_valid_params(profile, raw, repo_root):
+def test_every_shipped_profile_merges_into_valid_params(profile, raw):
     """A profile that names a key params.yaml no longer has (or a bad value) fails here, not in a user's run."""
-    override = read_yaml(repo_root / "params" / f"{profile}.yaml")
+    override = read_yaml(PROFILE_DIR / f"{profile}.yaml")
     parsed = validate_all(deep_merge(raw, override))
     for section, values in override.items():
         if section == "dag" or not isinstance(values, dict):

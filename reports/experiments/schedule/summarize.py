@@ -74,7 +74,8 @@ def summary_markdown(df: pd.DataFrame) -> str:
                      f"{mean_std(cell['rain'].abs_rel)} | {cell['night'].rmse.mean():.2f} | "
                      f"{cell['rain'].rmse.mean():.2f} | {cell['day'].abs_rel.mean():.4f} |")
     lines += ["", "Paired per-seed differences of AbsRel (mean ± sample std over the three seeds; < 0: the first "
-              "run is better; every seed: the same sign on all three):", "", "| schedule | comparison | night | rain |", "|---|---|---|---|"]
+              "run is better; every seed: the same sign on all three):", "",
+              "| schedule | comparison | night | rain |", "|---|---|---|---|"]
     for schedule, g in df.groupby("schedule", sort=False):
         runs = set(g.run)
         for a, b in (("sa-cv", "sa-ld"), ("ra-full", "sa-cv"), ("ra-full", "ra-plain")):
