@@ -20,6 +20,7 @@ stages:
         - world.seed
         - world.fps
         - world.oracle_frames
+        - world.physics
         - world.presets.${item}
         - data.source
         - data.roots.${item}
@@ -78,12 +79,18 @@ stages:
         - src/syn2real/train
         - src/syn2real/data
         - src/syn2real/geometry.py
+        - src/syn2real/evaluation
         - src/syn2real/stages/train_day.py
       params:
         - model
         - train
         - train_day
         - data
+        - evaluate.min_depth
+        - evaluate.caps.${item}
+        - evaluate.clamp_max
+        - evaluate.precision
+        - evaluate.batch_size
       outs:
         - models/${item}/day
       plots:
@@ -257,36 +264,9 @@ stages:
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.tsv
         - reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.samples.npz
 
-  # Seed replicates (dag.replicates): the chain day -> SA -> prior -> RA -> evaluate again with --seed, under
-  # models/<ds>/<run>-s<seed>. With `seeds: []` these matrices are empty and no such stage exists.
-  train_day_seed:
-    matrix:
-      dataset: ${dag.replicates.datasets}
-      seed: ${dag.replicates.seeds}
-    cmd: >-
-      syn2real train_day --dataset ${item.dataset} --index data/index/${item.dataset}
-      --out models/${item.dataset}/day-s${item.seed} --plots reports/plots/${item.dataset}/day-s${item.seed}.tsv
-      --seed ${item.seed}
-    deps:
-      - data/index/${item.dataset}
-      - src/syn2real/models
-      - src/syn2real/losses
-      - src/syn2real/train
-      - src/syn2real/data
-      - src/syn2real/geometry.py
-      - src/syn2real/stages/train_day.py
-    params:
-      - model
-      - train
-      - train_day
-      - data
-    outs:
-      - models/${item.dataset}/day-s${item.seed}
-    plots:
-      - reports/plots/${item.dataset}/day-s${item.seed}.tsv:
-          cache: false
-          x: step
-
+  # Seed replicates (dag.replicates): the adaptation chain SA -> RA -> evaluate again with --seed, under
+  # models/<ds>/<run>-s<seed>, from the one day model and prior (the paper's ablations vary the adaptation of
+  # a fixed daytime model). With `seeds: []` these matrices are empty and no such stage exists.
   train_sa_seed:
     matrix:
       dataset: ${dag.replicates.datasets}
@@ -294,13 +274,13 @@ stages:
       seed: ${dag.replicates.seeds}
     cmd: >-
       syn2real train_sa --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
-      --paired data/paired/${item.dataset} --day models/${item.dataset}/day-s${item.seed}
+      --paired data/paired/${item.dataset} --day models/${item.dataset}/day
       --out models/${item.dataset}/${item.variant}-s${item.seed}
       --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
     deps:
       - data/index/${item.dataset}
       - data/paired/${item.dataset}
-      - models/${item.dataset}/day-s${item.seed}
+      - models/${item.dataset}/day
       - src/syn2real/models
       - src/syn2real/losses
       - src/syn2real/train
@@ -324,30 +304,6 @@ stages:
           cache: false
           x: step
 
-  prior_seed:
-    matrix:
-      dataset: ${dag.replicates.datasets}
-      seed: ${dag.replicates.seeds}
-    cmd: >-
-      syn2real prior --dataset ${item.dataset} --index data/index/${item.dataset}
-      --day models/${item.dataset}/day-s${item.seed} --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
-      --out data/prior/${item.dataset}-s${item.seed}
-      --figure reports/figures/depth_distributions_${item.dataset}-s${item.seed}.png
-    deps:
-      - data/index/${item.dataset}
-      - models/${item.dataset}/day-s${item.seed}
-      - models/${item.dataset}/${train_ra.init_from}-s${item.seed}
-      - src/syn2real/losses
-      - src/syn2real/stages/prior.py
-    params:
-      - prior
-      - data
-      - model
-      - train.precision
-    outs:
-      - data/prior/${item.dataset}-s${item.seed}
-      - reports/figures/depth_distributions_${item.dataset}-s${item.seed}.png
-
   train_ra_seed:
     matrix:
       dataset: ${dag.replicates.datasets}
@@ -355,15 +311,15 @@ stages:
       seed: ${dag.replicates.seeds}
     cmd: >-
       syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
-      --day models/${item.dataset}/day-s${item.seed} --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
-      --prior data/prior/${item.dataset}-s${item.seed}/dist_day.tsv
+      --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
+      --prior data/prior/${item.dataset}/dist_day.tsv
       --out models/${item.dataset}/${item.variant}-s${item.seed}
       --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
     deps:
       - data/index/${item.dataset}
-      - models/${item.dataset}/day-s${item.seed}
+      - models/${item.dataset}/day
       - models/${item.dataset}/${train_ra.init_from}-s${item.seed}
-      - data/prior/${item.dataset}-s${item.seed}
+      - data/prior/${item.dataset}
       - src/syn2real/models
       - src/syn2real/losses
       - src/syn2real/train
@@ -468,13 +424,17 @@ stages:
         - reports/metrics/${key}/${key}-untrained-multi.samples.npz
 
   tables:
-    cmd: syn2real tables --metrics reports/metrics --out reports/tables --figures reports/figures
+    cmd: >-
+      syn2real tables --metrics reports/metrics --models models --out reports/tables --figures reports/figures
+      --calibration
     deps:
       - reports/metrics
+      - models
       - src/syn2real/report
       - src/syn2real/stages/tables.py
     params:
       - tables
+      - calibration
       - dag
       - data.source
       - train.seed

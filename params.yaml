@@ -28,32 +28,35 @@ dag:
   # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
   # train split's median GT, and the untrained network, so "it learned" is a measured statement) and the seed
   # replicates are evaluated on it.
-  baselines: {nuscenes: val, robotcar: test}
-  # Seed replicates: every seed listed here retrains the chain day -> SA -> prior -> RA for the lists below
-  # under models/<ds>/<run>-s<seed> and evaluates it (stages *_seed); the tables then print mean +- sample
-  # std over train.seed (the plain-named runs) and these seeds. Empty: one seed and no replicate stage at
-  # all, so adding seeds later reruns nothing that already ran. Cost: ~18 min of this 2-core CPU per seed.
+  baselines: {nuscenes: test, robotcar: test}
+  # Seed replicates: every seed listed here retrains the adaptation chain SA -> RA for the lists below from
+  # the one day model and prior, under models/<ds>/<run>-s<seed>, and evaluates it (stages *_seed); the
+  # tables print mean +- sample std over train.seed (the plain-named runs) and these seeds, and claims.md
+  # bootstraps over them. Empty: one seed and no replicate stage at all, so adding seeds later reruns
+  # nothing that already ran.
   replicates:
-    seeds: []                  # extra training seeds, e.g. [2, 3] (distinct from train.seed)
+    seeds: [2]                 # extra training seeds (distinct from train.seed); one is what the 90-min budget
+                               # of the default DAG affords here (~17 min per seed), add more with -S
     datasets: [nuscenes]       # datasets whose chain is replicated (each needs its split in dag.baselines)
     sa_variants: [sa-ld, sa-feat, sa-cv]     # must include train_ra.init_from when ra_variants is not empty
     ra_variants: [ra-plain, ra-cr, ra-full]  # the Table 4 rows
-    runs: [day, sa-ld, sa-feat, sa-cv, ra-plain, ra-cr, ra-full]  # evaluated per seed: day and the above
+    runs: [sa-ld, sa-feat, sa-cv, ra-plain, ra-cr, ra-full]  # evaluated per seed (the day model is shared)
     frames: [multi]            # evaluation modes per seed: single | multi | mono
   # Evaluations: <test>-<models>-<run>-<frames>; frames = single (both inputs the same frame) | multi (-1, 0)
-  # | mono (the mono teacher network). Test sets: nuscenes val, robotcar test, drivingstereo test (zero-shot).
+  # | mono (the mono teacher network). Every table number is on a test split (scenes disjoint from train and
+  # val; val is for choices only). Test sets: nuscenes, robotcar, drivingstereo (zero-shot).
   evals:
-    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
-    nuscenes-nuscenes-day-single: {test: nuscenes, split: val, models: nuscenes, run: day, frames: single}
-    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
-    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: multi}
-    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: multi}
-    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: multi}
-    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: multi}
-    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: multi}
-    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
-    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: multi}
-    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: multi}
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono}
+    nuscenes-nuscenes-day-single: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: test, models: nuscenes, run: day, frames: multi}
+    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi}
+    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi}
+    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi}
+    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-plain, frames: multi}
+    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single}
+    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi}
+    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi}
     robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono}
     robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single}
     robotcar-robotcar-sa-ld-single: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single}
@@ -68,12 +71,79 @@ dag:
 world:
   seed: 0                      # master seed; same seed and params => byte-identical files
   fps: 12.0                    # camera frame rate (nuScenes sweeps are ~12 Hz)
-  oracle_frames: 16            # frames per preset re-rendered under every condition (figures/tests only)
+  oracle_frames: 120           # paired-oracle frames per preset: every condition rendered for the same frame, on
+                               # dedicated scenes of no split (12 frames each; gap figure and tests only)
+  # Physics of each condition (world.conditions.Physics renders them; none of it filters a day image). Units:
+  # irradiance and radiance are linear, white paper in sun ~ 1; angles in radians; lengths in metres unless
+  # said. A knob a condition does not list is absent there (no sun at night, no headlights by day, dry road
+  # outside rain, ...). Street-lamp and window *positions* are scene geometry (they appear by day too), not
+  # knobs. These are the values the world was first built with; each preset's partial override
+  # (world.presets.<ds>.physics) holds its calibration against the `calibration` targets (how it was chosen:
+  # reports/experiments/calibration/README.md).
+  physics:
+    day:
+      sun: 1.25                # direct sun irradiance (shadows from buildings, cars, trees)
+      ambient: [0.30, 0.36, 0.46]   # sky irradiance, RGB (hemisphere + ground bounce)
+      exposure: 1.0            # exposure multiplier before the sensor
+      gain: 1.0                # sensor gain: scales shot and read noise
+      shot_noise: 0.0005       # shot-noise variance per unit of exposed signal at gain 1
+      read_noise: 0.0008       # read-noise standard deviation at gain 1 (linear units)
+      glare: 0.4               # lens glare strength: halo + streak around sources above radiance 1.5
+    night:
+      ambient: [0.002, 0.0025, 0.004]   # moonless urban sky irradiance, RGB
+      exposure: 1.0
+      gain: 6.0                # high gain of a dark scene: 6x the noise of day
+      shot_noise: 0.0005
+      read_noise: 0.0008
+      glare: 1.0               # glare around lamps and headlights
+      city_lights: 1.0         # street lamps and lit windows: scale of their emission and of the lamps' light
+      lamp_lumens: 12.0        # street-lamp intensity for a 7 m pole (taller poles: x (height / 7)^2), 1/d^2
+      vehicle_lights: 1.0      # other vehicles' head and tail lights (emission scale)
+      headlights: 110.0        # ego low-beam intensity (1/d^2 fall-off: far regions go dark)
+      headlight_width: 0.32    # low-beam cone half-width (rad, 1/e of the horizontal profile)
+      headlight_cutoff: 0.005  # low beam's upper edge below the optical axis (rad; soft 6 mrad edge, 2 % spill)
+    rain:
+      sun: 0.0                 # direct sun through thin rain clouds (0: fully overcast, no cast shadows)
+      ambient: [0.36, 0.38, 0.41]   # overcast sky irradiance, RGB (the sky dome is 1.55x as bright)
+      exposure: 1.15
+      gain: 1.6
+      shot_noise: 0.0005
+      read_noise: 0.0008
+      glare: 0.4
+      vehicle_lights: 0.5      # vehicles drive with lights on in rain
+      haze: 0.12               # rain haze: extinction = haze x 3 / V (Koschmieder), V drawn from `visibility`
+      visibility: [40.0, 110.0]     # range of the scene's meteorological visibility V (m, uniform per scene)
+      airlight: 1.5            # radiance of the haze (x ambient)
+      wet_road_albedo: 0.5     # albedo factor of the soaked road and sidewalk
+      wet_albedo: 0.8          # albedo factor of the other wet surfaces
+      reflectance: 1.0         # scale of the wet road's mirror reflectivity (Fresnel; 0: no reflections)
+      puddles: 0.35            # extra reflectivity where puddles lie
+      streak_density: 1.0      # rain streaks per 90 image pixels (546 in a 128 x 384 frame)
+      streak_length: [8.0, 28.0]    # streak length range (px of the 2x-supersampled streak layer)
+      streak_opacity: [0.15, 0.6]   # streak opacity range
+      streak_brightness: 2.2   # streak radiance (x ambient)
+      droplets: [3, 8]         # water drops on the lens per frame (inclusive range; [0, 0]: dry lens)
+      droplet_size: [0.02, 0.07]    # drop radius range (share of the image height, + 1.5 px)
+    fog:
+      ambient: [0.50, 0.51, 0.53]   # bright, flat fog light, RGB
+      exposure: 1.0
+      gain: 1.3
+      shot_noise: 0.0005
+      read_noise: 0.0008
+      glare: 0.8
+      vehicle_lights: 0.5
+      haze: 1.0                # extinction = haze x 3 / V: 1 makes V the fog's visibility
+      visibility: [40.0, 110.0]     # fog visibility range (m): contrast halves at ~V / 4, 5 % is left at V
+      airlight: 1.5            # radiance of the fog (x ambient)
+      veil: 0.4                # wide veiling halo that scattering puts around every light source
   presets:                     # one entry per dataset preset (names as in dag.datasets)
     nuscenes:                  # nuScenes-like: Boston/Singapore-style boulevard, day / rain / night
       style: boulevard         # town style: boulevard | terrace | highway
-      scenes: 24               # number of driving sequences
-      frames_per_scene: 24     # frames per sequence (context frames included; 24 frames = 2 s at 12 Hz)
+      # 80 scenes x 26 frames (24 samples each): with split.fractions below the test split holds 18 day,
+      # 9 night and 9 rain scenes (432 / 216 / 216 images), val 4 / 2 / 2 scenes (96 / 48 / 48), train
+      # 18 / 9 / 9 scenes. 26 frames = 2.2 s at 12 Hz.
+      scenes: 80               # number of driving sequences
+      frames_per_scene: 26     # frames per sequence (context frames included: the first and last are never samples)
       height: 128              # rendered image height (px)
       width: 384               # rendered image width (px)
       hfov_deg: 70.0           # horizontal field of view
@@ -81,11 +151,19 @@ world:
       speed_mps: 8.0           # mean cruising speed
       stop_prob: 0.15          # probability that a scene contains a stop (static frames)
       lidar_beams: 32          # rows of the sparse LiDAR-like ground truth
-      conditions: {day: 0.70, rain: 0.18, night: 0.12}   # share of scenes per condition
+      conditions: {day: 0.50, rain: 0.25, night: 0.25}   # share of scenes per condition (adverse over-sampled
+                                                          # so that each split has enough of them)
+      # Calibrated (day model of 2026-12-15 at 12-15 of its 30 epochs; paired oracle and the train/val adverse
+      # scenes, never test, never an SA/RA result) toward Table 1's Manydepth ratios night/day 2.0, rain/day 1.1:
+      # nuScenes night is dark (weak low beams, few lamps) with bright glaring vehicle lights and high gain;
+      # nuScenes rain is light rain with a wet road, not a fog: thin haze, some sun, few streaks and drops.
+      physics:                 # partial override of world.physics for this preset
+        night: {headlights: 20.0, gain: 12.0, city_lights: 0.3, vehicle_lights: 6.0, glare: 12.0}
+        rain: {sun: 0.8, haze: 0.02, reflectance: 0.3, puddles: 0.1, streak_density: 0.5, droplets: [1, 4]}
     robotcar:                  # RobotCar-like: narrow Oxford-style terraces, day / night, other camera
       style: terrace
-      scenes: 16
-      frames_per_scene: 24
+      scenes: 40               # 20 day + 20 night: train 9 / val 2 / test 9 scenes each (test 216 images each)
+      frames_per_scene: 26
       height: 128
       width: 352
       hfov_deg: 66.0
@@ -94,9 +172,14 @@ world:
       stop_prob: 0.15
       lidar_beams: 64
       conditions: {day: 0.5, night: 0.5}
+      # RobotCar night (Table 2: the day model's night AbsRel is 4.1x its day one) is far darker than nuScenes'
+      # (Oxford back streets): fewer lamps, weaker beams, more gain. Not measured before the run (no RobotCar
+      # day model existed yet): a physical prior, checked afterwards by calibration.md.
+      physics:
+        night: {headlights: 10.0, gain: 16.0, city_lights: 0.15, vehicle_lights: 6.0, glare: 12.0}
     drivingstereo:             # DrivingStereo-like: wide Chinese ring road, rain / fog, test only
       style: highway
-      scenes: 8
+      scenes: 44               # 22 rain + 22 fog scenes, all test: 220 images per condition
       frames_per_scene: 12
       height: 128
       width: 416
@@ -106,14 +189,15 @@ world:
       stop_prob: 0.0
       lidar_beams: 64
       conditions: {rain: 0.5, fog: 0.5}
+      physics: {}
 
 # Stage `split`: index tables per dataset, split by scene.
 split:
   seed: 0                      # seed for assigning scenes to splits
   min_speed_mps: 0.5           # md4all static-frame rule: drop train frames slower than this to their neighbours
   fractions:                   # share of scenes per split (per dataset; 0 => split is written empty)
-    nuscenes: {train: 0.75, val: 0.25, test: 0.0}
-    robotcar: {train: 0.75, val: 0.0, test: 0.25}
+    nuscenes: {train: 0.45, val: 0.10, test: 0.45}   # val: every choice; test: every number of the tables
+    robotcar: {train: 0.45, val: 0.10, test: 0.45}
     drivingstereo: {train: 0.0, val: 0.0, test: 1.0}
 
 # Data source and loader settings shared by every stage that reads images.
@@ -166,14 +250,18 @@ train:
   compile_losses: true         # torch.compile the photometric loss (fuses ~30 passes; eager fall-back, see docs/scaling.md)
   num_workers: 0               # DataLoader workers
   lr: 1.0e-4                   # Adam learning rate
-  step_size: 5                 # StepLR period in epochs (authors: 5)
+  step_size: 10                # StepLR period in epochs (authors: 5; 10 for the embedded day model's 15 epochs:
+                               # lr halves once, at epoch 10; SA and RA runs are shorter and keep their lr)
   gamma: 0.5                   # StepLR factor (authors: 0.5)
   log_every: 10                # steps between curve rows
-  checkpoint_every: 25         # steps between resume states in .cache/train/ (also every epoch and on SIGTERM)
+  checkpoint_every: 100        # steps between resume states in .cache/train/ (also every epoch and on SIGTERM;
+                               # a state is ~500 MB for the day model, so not every few steps)
 
 # Stage `train_day`: Manydepth with its mono teacher, self-supervised on daytime video.
 train_day:
-  epochs: 10                   # passes over the daytime training samples
+  epochs: 15                   # passes over the daytime training samples (15 x 48 steps on the nuScenes-like
+                               # preset; chosen on daytime val: a 30-epoch run's val AbsRel was best at epoch 12,
+                               # see reports/experiments/calibration/README.md)
   lr: 2.0e-4                   # overrides train.lr for the day model (md4all: 2e-4)
   ssim_weight: 0.85            # photometric = 0.85 SSIM + 0.15 L1
   smoothness_weight: 1.0e-3    # edge-aware smoothness on mean-normalised disparity
@@ -187,9 +275,19 @@ train_day:
   init_depth: 10.0             # disparity heads start at this depth (m); null = Manydepth's sigmoid(0) ~ 0.2 m
   velocity_weight: 0.02        # md4all velocity loss | |t_pred| - |t_gt| |
   consistency: true            # Manydepth consistency loss against the mono teacher
-  freeze_teacher_epoch: 8      # implemented: from this epoch the mono teacher and pose net are frozen (eval, no grad)
+  freeze_teacher_epoch: 12      # implemented: from this epoch the mono teacher and pose net are frozen (eval, no grad)
   static_camera_p: 0.25        # Manydepth static-camera augmentation (lookup := current frame)
   zero_pose_p: 0.25            # Manydepth zero-pose augmentation (cost volume skipped)
+  # When the day model counts as converged (train.json "convergence", src/syn2real/train/convergence.py):
+  # both the loss plateau and the val check must pass.
+  convergence:
+    window: 0.1                # share of the steps in one window (0 < window <= 0.5)
+    loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
+    val_tol: 0.02              # val check: day AbsRel improved by < 2 % between the last two measurements
+    # Epochs between measurements of the day AbsRel on the val split (its daytime samples, multi-frame, raw
+    # metric scale, md4all protocol with evaluate's caps/clamp/precision; also after the last epoch, and into
+    # val.tsv). An empty val split skips the val check (the loss check decides alone).
+    val_every: 3
 
 # Stage `prior`: the daytime depth distribution Dist_day (paper Eq. 11-12).
 prior:
@@ -200,7 +298,7 @@ prior:
 
 # Stage `train_sa`: Synthetic Adaptation L_syn = w_d L_d + w_cv L_cv + w_T L_T (+ w_feat L_feat ablation).
 train_sa:
-  epochs: 2                    # passes over the daytime training samples (each with its mix draw)
+  epochs: 3                    # passes over the daytime training samples (each with its mix draw)
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
   cv_edge_mask: fixed          # fixed | official (the authors' H/W-swapped edge mask; see official-implementation.md)
   static_camera_p: 0.25        # student-only Manydepth static-camera augmentation (authors' SA/RA: 0.25)
@@ -209,6 +307,9 @@ train_sa:
     sa-ld: {w_d: 1.0, w_cv: 0.0, w_T: 0.0, w_feat: 0.0}     # L_d only: the paper's "Manydepth + md4all"
     sa-feat: {w_d: 1.0, w_cv: 0.0, w_T: 0.0, w_feat: 1.0}   # L_d + L_feat ablation
     sa-cv: {w_d: 1.0, w_cv: 1.0, w_T: 1.0, w_feat: 0.0}     # full SA: L_d + L_cv + L_T
+  convergence:                 # when an SA run counts as converged (train.json "convergence")
+    window: 0.1                # share of the steps in one window (0 < window <= 0.5)
+    loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
 
 # Stage `train_ra`: Real Adaptation L_real = w_cd L_cd + w_kl L_KL + w_cv L_cv + w_T L_T.
 train_ra:
@@ -231,6 +332,9 @@ train_ra:
     ra-cr: {reweight: true, prior: none}       # consistency reweighting
     ra-full: {reweight: true, prior: kl}       # CR + KL structure prior: the paper's method
     ra-gan: {reweight: true, prior: gan}       # CR + depth-map discriminator (supplement)
+  convergence:                 # when an RA run counts as converged (train.json "convergence")
+    window: 0.1                # share of the steps in one window (0 < window <= 0.5)
+    loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
 
 # Stage `evaluate`: metrics per condition (raw metric-scale as primary, per-image median scaling as second mode).
 evaluate:
@@ -248,4 +352,60 @@ evaluate:
 
 # Stage `tables`: the paper's tables from our metrics, with the published numbers beside them.
 tables:
-  bootstrap_resamples: 10000   # paired-bootstrap resamples of the test images (significance.md)
+  bootstrap_resamples: 10000   # paired-bootstrap resamples: of the test images (significance.md), of
+                               # seeds x test images (claims.md)
+
+# Stage `calibration`: is the embedded world calibrated to the paper's *problem* (DESIGN.md, "The embedded
+# world")? The converged baseline's adverse / day error ratios (Table 1 and 2 Manydepth rows) and the SA model's
+# synthetic-vs-real gap (Fig. 2a), each measured and judged -> reports/calibration/calibration.{md,csv}. Only
+# world.physics is tuned against these; no comparison the tables judge (SA, RA, CR, KL, GAN) is ever used.
+calibration:
+  # Ratio = metric on `condition` / metric on day, both from the metrics JSON of `evaluation` (a key of
+  # dag.evals; missing => "not measured"). Met: |ratio - target| <= tolerance, or ratio >= at_least (set
+  # either target and tolerance or at_least, the others null). paper: the published ratio on real data.
+  ratios:
+    nuscenes-night-abs_rel:    # Table 1, Manydepth: 0.2442 / 0.1213
+      evaluation: nuscenes-nuscenes-day-multi
+      condition: night
+      metric: abs_rel
+      paper: 2.013
+      target: 2.0
+      tolerance: 0.3
+      at_least: null
+    nuscenes-rain-abs_rel:     # Table 1, Manydepth: 0.1347 / 0.1213
+      evaluation: nuscenes-nuscenes-day-multi
+      condition: rain
+      metric: abs_rel
+      paper: 1.110
+      target: 1.1
+      tolerance: 0.1
+      at_least: null
+    nuscenes-night-rmse:       # Table 1, Manydepth: 11.38 / 6.183
+      evaluation: nuscenes-nuscenes-day-multi
+      condition: night
+      metric: rmse
+      paper: 1.841
+      target: 1.84
+      tolerance: 0.3
+      at_least: null
+    nuscenes-rain-rmse:        # Table 1, Manydepth: 7.110 / 6.183
+      evaluation: nuscenes-nuscenes-day-multi
+      condition: rain
+      metric: rmse
+      paper: 1.150
+      target: 1.15
+      tolerance: 0.1
+      at_least: null
+    robotcar-night-abs_rel:    # Table 2, Manydepth: 0.4974 / 0.1200
+      evaluation: robotcar-robotcar-day-single
+      condition: night
+      metric: abs_rel
+      paper: 4.145
+      target: null
+      tolerance: null
+      at_least: 3.0
+  # The SA model's relative AbsRel gap 100 (real - synthetic) / synthetic on the paired oracle
+  # (reports/metrics/<dataset>/gap.json of the `figures` stage). Met: gap >= at_least (%) on at least
+  # min_frames paired frames. paper: Fig. 2a's real-night gap (read off the bar chart; not printed as a number).
+  gaps:
+    nuscenes-night: {dataset: nuscenes, condition: night, paper: 70.0, at_least: 40.0, min_frames: 100}

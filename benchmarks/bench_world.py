@@ -18,14 +18,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import write_tsv  # noqa: E402
 
 from syn2real.config import load_params  # noqa: E402
-from syn2real.world.conditions import CONDITIONS  # noqa: E402
+from syn2real.world.conditions import CONDITIONS, physics_table  # noqa: E402
 from syn2real.world.generator import plan_scene, render_plan_frame  # noqa: E402
 from syn2real.world.textures import NoiseBank  # noqa: E402
 
 
 def bench(name: str, preset, world, cond: str, frames: int, repeats: int) -> tuple[float, float]:
     """Median (cpu frames/s, wall frames/s) over `repeats` runs of `frames` frames of one scene."""
-    plan = plan_scene(name, preset, world.seed, world.fps, NoiseBank(world.seed), 0, cond)
+    plan = plan_scene(name, preset, world.seed, world.fps, NoiseBank(world.seed), 0, cond,
+                      physics_table(world.physics_for(name)))
     render_plan_frame(plan, 0, cond, world.seed, name, preset.lidar_beams)  # warm-up
     cpu, wall = [], []
     for _ in range(repeats):

@@ -10,7 +10,7 @@ dag:
     datasets: [robotcar]
     sa_variants: [sa-ld, sa-cv]
     ra_variants: [ra-full]
-    runs: [day, sa-ld, sa-cv, ra-full]
+    runs: [sa-ld, sa-cv, ra-full]               # the day model is shared by the replicates
     frames: [single]                          # RobotCar is evaluated single-frame (Table 2)
   sa_runs:                                    # the paper's RobotCar SA variants
     robotcar-sa-ld: {dataset: robotcar, variant: sa-ld}

@@ -13,7 +13,7 @@ dag:
     datasets: [nuscenes]
     sa_variants: [sa-cv]
     ra_variants: [ra-full]
-    runs: [day, ra-full]
+    runs: [ra-full]
     frames: [multi]
   evals:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}

@@ -268,7 +268,8 @@ def foreign(world, module_tmp) -> dict[str, Path]:
     from syn2real.models.resnet import ResnetEncoder
 
     base = module_tmp.mktemp("foreign")
-    folders = {name: base / name for name in ("missing", "incomplete", "mixed", "monodepth2", "no_mono")}
+    folders = {name: base / name for name in ("missing", "incomplete", "mixed", "monodepth2", "no_mono",
+                                              "contradicts", "bins")}
     for name in list(folders)[1:]:
         shutil.copytree(world.weights, folders[name])
     (folders["incomplete"] / "pose.pth").unlink()
@@ -281,6 +282,23 @@ def foreign(world, module_tmp) -> dict[str, Path]:
                folders["monodepth2"] / "encoder.pth")
     for name in ("mono_encoder.pth", "mono_depth.pth"):
         (folders["no_mono"] / name).unlink()
+    # train.json as `syn2real train_*` writes it (the run's model + data config), beside an encoder.pth of a
+    # 64x128 model: the folder says 64x96 and holds 64x128 weights
+    from syn2real.models import build_model
+    from syn2real.models.checkpoint import save_weights_folder
+
+    p = load_params(world.params)
+    summary = {"steps": 1, "config": {"model": dataclasses.asdict(p["model"]), "data": dataclasses.asdict(p["data"])}}
+    for name in ("contradicts", "bins"):
+        (folders[name] / "train.json").write_text(json.dumps(summary))
+    wide = base / "wide"
+    save_weights_folder(build_model(p["model"], 64, 128, with_mono=True), wide, 64, 128)
+    shutil.copy(wide / "encoder.pth", folders["contradicts"] / "encoder.pth")
+    # model.json and train.json say 8 depth bins, the encoder's cost volume was built with 12
+    bins = base / "bins12"
+    save_weights_folder(build_model(dataclasses.replace(p["model"], num_depth_bins=12), 64, 96, with_mono=True),
+                        bins, 64, 96)
+    shutil.copy(bins / "encoder.pth", folders["bins"] / "encoder.pth")
     return folders
 
 
@@ -290,6 +308,10 @@ WEIGHT_MESSAGES = {
     "mixed": ["depth.pth", "mis-shaped: decoder.0.conv.conv.weight (256, 2048, 3, 3) (model expects "
               "(256, 512, 3, 3))", "belong together"],
     "monodepth2": ["encoder.pth", "is not a Manydepth ResnetEncoderMatching checkpoint", "reduce_conv.0.weight"],
+    "contradicts": ["contradicts itself", "data.width: encoder.pth has 128, train.json says 96",
+                    "copy the whole folder from one training run, or retrain it"],
+    "bins": ["contradicts itself", "model.num_depth_bins: encoder.pth has 12, model.json says 8",
+             "model.num_depth_bins: encoder.pth has 12, train.json says 8"],
 }
 
 
@@ -306,6 +328,17 @@ def test_bad_weights_folder_evaluate_and_predict(world, foreign, tmp_path, capsy
                     "--params", str(world.params)], capsys)
     assert str(folder) in msg and all(text in msg for text in WEIGHT_MESSAGES[kind]), msg
     assert not pred.exists()
+
+
+def test_consistent_weights_folder_with_train_json_loads(world, foreign, tmp_path):
+    """The check does not reject a folder whose train.json agrees with its files."""
+    from syn2real.models import load_weights_folder
+
+    folder = tmp_path / "ok"
+    shutil.copytree(world.weights, folder)
+    shutil.copy(foreign["contradicts"] / "train.json", folder / "train.json")
+    model = load_weights_folder(folder)
+    assert (model.height, model.width) == (64, 96)
 
 
 def test_mono_evaluation_of_a_folder_without_mono_network(world, foreign, tmp_path, capsys):
@@ -325,6 +358,56 @@ def test_unreadable_predict_input(world, tmp_path, capsys, what):
                     "--params", str(world.params)], capsys)
     assert f"cannot read image '{image}'" in msg and "PNG/JPEG" in msg
     assert not pred.exists()
+
+
+def test_predict_names_a_truncated_jpeg(world, tmp_path, capsys):
+    image = tmp_path / "photo.jpg"
+    cv2.imwrite(str(image), np.random.default_rng(0).integers(0, 255, (60, 90, 3), dtype=np.uint8))
+    image.write_bytes(image.read_bytes()[: image.stat().st_size // 3])
+    assert cv2.imread(str(image)) is not None  # OpenCV decodes it, only warning "Premature end of JPEG file"
+    pred = tmp_path / "pred"
+    msg = error_of(["predict", "--weights", str(world.weights), "--image", str(image), "--out-dir", str(pred),
+                    "--params", str(world.params)], capsys)
+    assert f"cannot read image '{image}': the JPEG file is truncated" in msg and "copy the complete file" in msg
+    assert not pred.exists()
+
+
+@pytest.mark.parametrize("hfov", ["0", "-60", "nan", "inf", "180", "200"])
+def test_predict_rejects_an_impossible_field_of_view(world, tmp_path, capsys, hfov):
+    image = world.raw / pd.read_csv(world.raw / "frames.csv")["image"].iloc[1]
+    pred = tmp_path / "pred"
+    msg = error_of(["predict", "--weights", str(world.weights), "--image", str(image), "--out-dir", str(pred),
+                    "--hfov-deg", hfov, "--params", str(world.params)], capsys)
+    assert f"--hfov-deg {float(hfov):g} is not a horizontal field of view" in msg
+    assert "strictly between 0 and 180" in msg
+    assert not pred.exists()
+
+
+@pytest.mark.parametrize("device, expected", [
+    ("cuda", ["--device cuda: this machine has no usable CUDA GPU", "use --device cpu"]),
+    ("cuda:3", ["--device cuda:3: this machine has no usable CUDA GPU"]),
+    ("gpu", ["--device gpu is not a torch device name", "use cpu, cuda or cuda:<index>"]),
+])
+def test_predict_on_a_device_the_machine_lacks(world, tmp_path, capsys, monkeypatch, device, expected):
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)  # a machine without a GPU, even on one
+    image = world.raw / pd.read_csv(world.raw / "frames.csv")["image"].iloc[1]
+    pred = tmp_path / "pred"
+    msg = error_of(["predict", "--weights", str(world.weights), "--image", str(image), "--out-dir", str(pred),
+                    "--device", device, "--params", str(world.params)], capsys)
+    assert all(text in msg for text in expected), msg
+    assert not pred.exists()
+
+
+def test_truncated_image_in_the_embedded_world_names_its_generate_stage(world, tmp_path, capsys):
+    raw, index, val = broken_copy(world, tmp_path)
+    victim = raw / val["image"].iloc[2]
+    victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 3])
+    out = tmp_path / "metrics" / "m.json"
+    msg = error_of(evaluate_argv(world, index, out), capsys)
+    assert f"cannot read image '{victim}'" in msg and "`dvc repro -f generate@nuscenes`" in msg
+    assert_no_metrics(out)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -359,6 +442,84 @@ def test_full_disk_writes_no_metrics(world, tmp_path, capsys, monkeypatch):
     msg = error_of(evaluate_argv(world, world.index, out), capsys)
     assert "no space left on the device while writing" in msg and str(tmp_path) in msg
     assert_no_metrics(out)
+
+
+OLD_SET = {".tsv": b"old tsv\n", ".samples.npz": b"old npz", ".json": b'{"old": true}\n'}
+
+
+def _old_metrics(out: Path) -> dict[str, bytes]:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    for suffix, data in OLD_SET.items():
+        out.with_suffix(suffix).write_bytes(data)
+    return snapshot(out.parent)
+
+
+def test_full_disk_keeps_the_previous_metrics_set_whole(world, tmp_path, capsys, monkeypatch):
+    """The .tsv and .samples.npz are written first; the disk fills on the .json: none of the three changes."""
+    out = tmp_path / "metrics" / "m.json"
+    before = _old_metrics(out)
+    original = Path.write_text
+
+    def write_text(self, *args, **kwargs):
+        if ".tmp-" in str(self) and self.suffix == ".json":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self))
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "write_text", write_text)
+    msg = error_of(evaluate_argv(world, world.index, out), capsys)
+    assert f"no space left on the device while writing '{out}'" in msg and "MB are free on its disk" in msg
+    assert "'m.tsv', 'm.samples.npz', 'm.json' were not replaced: they keep the previous results" in msg
+    assert snapshot(out.parent) == before  # no new .tsv beside the old .json, and no temp left
+
+
+def test_failed_rename_puts_the_previous_metrics_set_back(world, tmp_path, capsys, monkeypatch):
+    """The .tsv and .npz are already renamed into place when renaming the .json fails: both are put back."""
+    out = tmp_path / "metrics" / "m.json"
+    before = _old_metrics(out)
+    real = os.replace
+
+    def replace(src, dst):
+        if Path(dst) == out and ".tmp-" in str(src) and not str(src).endswith(".previous"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
+        return real(src, dst)
+
+    monkeypatch.setattr(sio.os, "replace", replace)
+    msg = error_of(evaluate_argv(world, world.index, out), capsys)
+    assert f"no space left on the device while writing '{out}'" in msg and "were not replaced" in msg
+    assert snapshot(out.parent) == before
+
+
+def test_a_first_evaluation_on_a_full_disk_writes_none_of_the_set(world, tmp_path, capsys, monkeypatch):
+    out = tmp_path / "metrics" / "m.json"
+    monkeypatch.setattr(np, "savez_compressed", lambda fh, **arrays: (_ for _ in ()).throw(
+        OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), fh.name)))
+    msg = error_of(evaluate_argv(world, world.index, out), capsys)
+    assert f"no space left on the device while writing '{out.with_suffix('.samples.npz')}'" in msg
+    assert "None of 'm.tsv', 'm.samples.npz', 'm.json' was written, and no temp file was left behind" in msg
+    assert_no_metrics(out)
+
+
+@pytest.mark.parametrize("how", ["ENOSPC", "imwrite_false"])
+def test_generate_on_a_full_disk_names_the_cause_and_the_fix(world, tmp_path, capsys, monkeypatch, how):
+    import collections
+
+    raw = tmp_path / "raw" / "nuscenes"
+    if how == "ENOSPC":  # the write raises, as Python's own writes do
+        def imwrite(path, *args, **kwargs):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+    else:  # OpenCV only returns False; the disk then has (almost) no free space left
+        def imwrite(path, *args, **kwargs):
+            return False
+        usage = collections.namedtuple("usage", "total used free")
+        monkeypatch.setattr(sio.shutil, "disk_usage", lambda path: usage(10 * 2**30, 10 * 2**30, 3 * 2**20))
+    monkeypatch.setattr(cv2, "imwrite", imwrite)
+    msg = error_of(["generate", "--dataset", "nuscenes", "--out", str(raw), "--params", str(world.params)], capsys)
+    assert f"no space left on the device while writing '{raw}'" in msg
+    assert f"{raw}/images/" in msg and ".tmp-" not in msg  # the file that failed, under its final name
+    assert "MB are free on its disk" in msg and "free some disk space" in msg and "rerun" in msg
+    if how == "imwrite_false":
+        assert "only 3 MB are free" in msg
+    assert_nothing_left(raw)
 
 
 def test_read_only_output_folder_simulated(world, tmp_path, capsys, monkeypatch):

@@ -76,8 +76,9 @@ def test_run_tables_reference_defined_variants(raw):
     ({"seeds": [2, 2]}, "must be distinct"),
     ({"datasets": ["drivingstereo"]}, "need an evaluation split in dag.baselines"),
     ({"sa_variants": ["sa-xx"]}, "'dag.replicates.sa_variants' names 'sa-xx'"),
-    ({"sa_variants": ["sa-ld"], "runs": ["day"]}, "must include train_ra.init_from = 'sa-cv'"),
-    ({"runs": ["day", "ra-gan"]}, "'dag.replicates.runs' names 'ra-gan'"),
+    ({"sa_variants": ["sa-ld"], "runs": ["sa-ld"]}, "must include train_ra.init_from = 'sa-cv'"),
+    ({"runs": ["ra-full", "ra-gan"]}, "'dag.replicates.runs' names 'ra-gan'"),
+    ({"runs": ["day", "ra-full"]}, "'dag.replicates.runs' names 'day'.*the day model is shared"),
     ({"frames": ["both"]}, r"'dag.replicates.frames\[0\]' = 'both' is not allowed"),
 ])
 def test_seed_replicates_are_checked(raw, override, needle):
@@ -123,9 +124,12 @@ def test_params_use_round_trip_keeps_the_file_byte_for_byte(tmp_path, repo_root)
     path = tmp_path / "params.yaml"
     original = (repo_root / "params.yaml").read_text()
     path.write_text(original)
-    params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[2, 3]"])
-    assert "    seeds: [2, 3]  " in path.read_text() and validate_all(read_yaml(path))["dag"].replicates.seeds == (2, 3)
+    shipped = list(read_yaml(path)["dag"]["replicates"]["seeds"])
     params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[]"])
+    assert validate_all(read_yaml(path))["dag"].replicates.seeds == ()
+    params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[5, 6]"])
+    assert "    seeds: [5, 6]  " in path.read_text() and validate_all(read_yaml(path))["dag"].replicates.seeds == (5, 6)
+    params_tool.main(["use", "--params", str(path), "--set", f"dag.replicates.seeds={shipped}"])
     assert path.read_text() == original
 
 

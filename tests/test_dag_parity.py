@@ -47,20 +47,21 @@ def test_compare_names_every_kind_of_drift(graphs):
 
 
 def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(graphs, tmp_path):
-    """`dag.replicates.seeds: [2, 3]` adds the replicate chain (same in both runners) and leaves every existing
-    stage as it was (only `tables` reads the new metrics), so adding seeds reruns nothing that ran."""
+    """Two more seeds in `dag.replicates.seeds` add the replicate chain (same in both runners) and leave every
+    existing stage as it was (only `tables` reads the new metrics), so adding seeds reruns nothing that ran."""
     _, base_dvc, _ = graphs
     root = copy_repo(tmp_path)
-    params_tool.main(["use", "--params", str(root / "params.yaml"), "--set", "dag.replicates.seeds=[2, 3]"])
+    seeds = list(read_yaml(root / "params.yaml")["dag"]["replicates"]["seeds"]) + [11, 12]
+    params_tool.main(["use", "--params", str(root / "params.yaml"), "--set", f"dag.replicates.seeds={seeds}"])
     dvc_stages, smk_stages = dag.dvc_graph(root), dag.snakemake_graph(root)
     assert not dag.compare(dvc_stages, smk_stages), "\n".join(dag.compare(dvc_stages, smk_stages))
     added = sorted(set(dvc_stages) - set(base_dvc))
     rep = read_yaml(root / "params.yaml")["dag"]["replicates"]
-    per_seed = 2 + len(rep["sa_variants"]) + len(rep["ra_variants"]) + len(rep["runs"]) * len(rep["frames"])
+    per_seed = len(rep["sa_variants"]) + len(rep["ra_variants"]) + len(rep["runs"]) * len(rep["frames"])
     assert len(added) == 2 * per_seed and all("_seed@" in n for n in added), added
-    assert "train_ra_seed@nuscenes-ra-full-3" in added and "evaluate_seed@nuscenes-sa-cv-multi-2" in added
-    ra3 = dvc_stages["train_ra_seed@nuscenes-ra-full-3"]
-    assert {"models/nuscenes/sa-cv-s3", "models/nuscenes/day-s3", "data/prior/nuscenes-s3"} <= ra3.deps
-    assert "--seed 3" in ra3.cmd
+    assert "train_ra_seed@nuscenes-ra-full-12" in added and "evaluate_seed@nuscenes-sa-cv-multi-11" in added
+    ra12 = dvc_stages["train_ra_seed@nuscenes-ra-full-12"]
+    assert {"models/nuscenes/sa-cv-s12", "models/nuscenes/day", "data/prior/nuscenes"} <= ra12.deps
+    assert "--seed 12" in ra12.cmd
     changed = [n for n in base_dvc if base_dvc[n] != dvc_stages[n]]
     assert changed == ["tables"], changed

@@ -100,7 +100,7 @@ def test_bf16_autocast_agrees_with_fp32_on_a_real_network(saved_model):
 
 @pytest.fixture()
 def fake_index(tmp_path):
-    from syn2real.data.fake import write_fake_raw
+    from fakes.raw_fake import write_fake_raw
     from syn2real.data.index import build_samples
 
     raw = tmp_path / "raw"

@@ -12,6 +12,7 @@ from syn2real.losses import (
     OFFICIAL_NUSCENES,
     OFFICIAL_ROBOTCAR,
     bin_centers,
+    floor_histogram,
     hard_histogram,
     kl_prior_loss,
     official_histogram,
@@ -143,14 +144,56 @@ def test_kl_two_bin_hand_values() -> None:
     torch.testing.assert_close(kl_prior_loss(p_adv, p_day, "code"), F.kl_div(p_adv.log(), p_day, reduction="mean"))
 
 
-def test_kl_empty_bins_stay_finite_and_prior_gets_no_gradient() -> None:
+def test_kl_empty_bins_and_prior_gets_no_gradient() -> None:
     p_adv = torch.tensor([0.0, 0.5, 0.5], requires_grad=True)
     p_day = torch.tensor([0.5, 0.5, 0.0], requires_grad=True)
-    for direction in ("paper", "code"):
-        loss = kl_prior_loss(p_adv, p_day, direction)
-        loss.backward()
-        assert torch.isfinite(loss) and torch.isfinite(p_adv.grad).all()
+    loss = kl_prior_loss(p_adv, p_day, "paper")  # floored at eps inside the logarithms
+    loss.backward()
+    assert torch.isfinite(loss) and torch.isfinite(p_adv.grad).all()
+    # "code" is the authors' F.kl_div, unfloored: a prior bin at 0 adds 0, a student bin at 0 under prior
+    # mass is infinite (their histogram never has one: `floor_histogram`).
+    student = torch.tensor([0.25, 0.25, 0.5], requires_grad=True)
+    loss = kl_prior_loss(student, p_day, "code")
+    loss.backward()
+    assert torch.isfinite(loss) and torch.isfinite(student.grad).all()
+    assert kl_prior_loss(p_adv.detach(), p_day.detach(), "code").item() == math.inf
+    both_empty = torch.tensor([0.0, 0.5, 0.5], requires_grad=True)  # F.kl_div: 0 * log 0 = NaN
+    loss = kl_prior_loss(both_empty, torch.tensor([0.0, 0.5, 0.5]), "code")
+    loss.backward()
+    assert loss.item() == 0.0 and both_empty.grad.tolist() == pytest.approx([0.0, -1 / 3, -1 / 3])
     assert p_day.grad is None
+
+
+@pytest.mark.filterwarnings("ignore:reduction. 'mean' divides")
+@pytest.mark.parametrize("preset", [OFFICIAL_NUSCENES, OFFICIAL_ROBOTCAR])
+def test_kl_code_is_the_authors_kl_div_on_bins_below_1e7(preset: dict) -> None:
+    k, width, softness = preset["num_centers"], preset["bin_width"], preset["softness"]
+    # Student depth in a narrow band: most of the authors' (floored) bins fall far below 1e-7.
+    depth = _depths(11, (2, 1, 6, 8), low=10.0, high=20.0, dtype=torch.float64).requires_grad_()
+    h = official_histogram(depth, k, 3.5, 80.0, width, softness)
+    p_day = official_histogram(_depths(12, (2, 1, 6, 8), low=3.5, high=80.0, dtype=torch.float64), k, 3.5, 80.0,
+                               width, softness)
+    small = (h < 1e-7).detach()
+    assert small.sum() > k // 2 and (h > 0).all()
+    loss = kl_prior_loss(h, p_day, "code")
+    expected = F.kl_div(h.log(), p_day, reduction="mean")  # the authors' line
+    torch.testing.assert_close(loss, expected, rtol=1e-8, atol=0)
+    grad, = torch.autograd.grad(loss, h, retain_graph=True)
+    expected_grad, = torch.autograd.grad(expected, h, retain_graph=True)
+    torch.testing.assert_close(grad, expected_grad, rtol=1e-8, atol=0)
+    assert (grad[small] != 0).all()
+    # A clamp at 1e-7 before the log (the former "code") is far off in value and blind in those bins.
+    clamped = F.kl_div(h.clamp_min(1e-7).log(), p_day, reduction="mean")
+    assert abs(clamped.item() - expected.item()) > 0.1 * expected.item()
+    assert (torch.autograd.grad(clamped, h)[0][small] == 0).all()
+
+
+def test_floor_histogram_is_the_authors_normalisation() -> None:
+    p = torch.tensor([0.5, 0.3, 0.0, 0.0], dtype=torch.float64)  # a fifth of the 10 pixels outside the range
+    h = floor_histogram(p, num_pixels=10, eps=1e-7)
+    sums = p * 10 + 1e-7  # the authors: (Σ kernel + eps) / pixels, then / Σ
+    torch.testing.assert_close(h, sums / sums.sum(), rtol=1e-12, atol=0)
+    assert (h > 0).all() and h.sum().item() == pytest.approx(1.0, abs=1e-12)
 
 
 def test_autocast_region_does_not_change_value_or_gradient() -> None:

@@ -11,10 +11,10 @@ import pytest
 import torch
 import yaml
 
+from fakes.raw_fake import write_fake_raw
 from syn2real.augment import ClassicalTranslator, ExternalTranslator
 from syn2real.augment.classical import luminance
 from syn2real.augment.learned import LearnedTranslator, PatchDiscriminator, TinyGenerator, lsgan_loss
-from syn2real.data.fake import write_fake_raw
 from syn2real.errors import DataError
 from syn2real.stages import pair as pair_stage
 from syn2real.stages import split as split_stage

@@ -160,20 +160,19 @@ def test_seed_replicates_rerun_nothing_that_ran_and_give_mean_and_std(runs):
     dvc_root, smk_root, _, _ = runs
     for root in (dvc_root, smk_root):
         run(["syn2real", "params", "use", "--set", "dag.replicates.seeds=[7]"], root)
-    replicate = {"train_day_seed@nuscenes-7", "train_sa_seed@nuscenes-sa-cv-7", "prior_seed@nuscenes-7",
-                 "train_ra_seed@nuscenes-ra-full-7", "evaluate_seed@nuscenes-day-multi-7",
+    replicate = {"train_sa_seed@nuscenes-sa-cv-7", "train_ra_seed@nuscenes-ra-full-7",
                  "evaluate_seed@nuscenes-ra-full-multi-7"}
     assert stale_dvc_stages(dvc_root) == replicate | {"tables"}
     planned = stale_snakemake_rules(smk_root)
-    assert {r: planned.get(r) for r in ("train_day_seed", "train_sa_seed", "prior_seed", "train_ra_seed",
-                                        "evaluate_seed", "train_day", "train_sa")} == {
-        "train_day_seed": 1, "train_sa_seed": 1, "prior_seed": 1, "train_ra_seed": 1, "evaluate_seed": 2,
-        "train_day": None, "train_sa": None}
+    assert {r: planned.get(r) for r in ("train_sa_seed", "train_ra_seed", "evaluate_seed", "train_day",
+                                        "train_sa", "prior")} == {
+        "train_sa_seed": 1, "train_ra_seed": 1, "evaluate_seed": 1, "train_day": None, "train_sa": None,
+        "prior": None}
     log = run(["dvc", "repro"], dvc_root)
     assert set(re.findall(r"Running stage '([^']+)'", log)) == replicate | {"tables"}
     weights = dvc_root / "models/nuscenes"
-    assert (weights / "day-s7/depth.pth").read_bytes() != (weights / "day/depth.pth").read_bytes()
+    assert (weights / "ra-full-s7/depth.pth").read_bytes() != (weights / "ra-full/depth.pth").read_bytes()
     table1 = (dvc_root / "reports/tables/table1.md").read_text()
     assert "sample std over up to 2 training seeds" in table1
-    row = next(line for line in table1.splitlines() if line.startswith("| Manydepth (day model), multi |"))
+    row = next(line for line in table1.splitlines() if line.startswith("| Ours-Multi (ra-full) |"))
     assert row.count("±") == 12, row  # 3 conditions x 4 metrics, each mean ± std over the two seeds

@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fakes.raw_fake import write_fake_raw
 from syn2real.data import index as index_lib
-from syn2real.data.fake import write_fake_raw
 from syn2real.errors import DataError
 from syn2real.stages import split as split_stage
 
@@ -106,6 +106,43 @@ def test_counts_table():
     assert text.splitlines()[1].split() == ["train", "2", "1", "0", "3"]
 
 
+def test_counts_table_total_counts_distinct_samples_not_overlapping_groups():
+    from syn2real.data.sources.real_common import condition_counts
+
+    fine = ["day-clear"] * 4 + ["night-rain"] * 4 + ["night-clear", "day-rain", "day-rain", "night-rain"]
+    index = {"val": pd.DataFrame({"condition_fine": fine})}
+    table = condition_counts(index)
+    assert table == {"val": {"day": 4, "night": 6, "rain": 7}}  # 17 group memberships for 12 samples
+    text = index_lib.counts_table(table, totals={"val": len(index["val"])})
+    assert text.splitlines()[1].split() == ["val", "4", "6", "7", "12"]
+
+
+def test_cli_prints_distinct_samples_as_total_of_overlapping_groups(raw, tmp_path, monkeypatch, capsys):
+    import sys
+    import types
+
+    import yaml
+
+    samples = index_lib.build_samples(_frames(raw), "depth")
+    fine = ["night-rain", "night-rain", "day-clear"]  # 5 group memberships for 3 samples
+
+    def build_index(root, split_params, dataset, gt_dir):
+        return {split: samples.iloc[:3].assign(condition_fine=fine) for split in ("train", "val", "test")}
+
+    monkeypatch.setitem(sys.modules, "syn2real.data.sources.nuscenes", types.SimpleNamespace(build_index=build_index))
+    fake_raw = tmp_path / "raw"
+    fake_raw.mkdir()
+    (fake_raw / "SOURCE.json").write_text(json.dumps({"source": "real", "root": str(raw)}))
+    params = yaml.safe_load(PARAMS.read_text())
+    params["data"]["source"] = "real"
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    split_stage.main(["--dataset", "nuscenes", "--raw", str(fake_raw), "--out", str(tmp_path / "index"),
+                      "--params", str(tmp_path / "params.yaml")])
+    lines = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    assert lines[0] == ["split", "day", "night", "rain", "total"]
+    assert lines[1:] == [[split, "1", "2", "2", "3"] for split in ("train", "val", "test")]
+
+
 def test_cli_writes_index_folder(raw, tmp_path, capsys):
     out = tmp_path / "index" / "nuscenes"
     assert split_stage.main(["--dataset", "nuscenes", "--raw", str(raw), "--out", str(out),
@@ -113,7 +150,9 @@ def test_cli_writes_index_folder(raw, tmp_path, capsys):
     meta = json.loads((out / "meta.json").read_text())
     assert meta["root"] == str(raw) and meta["gt_scale"] == 256.0 and meta["source"] == "procedural"
     tables = {s: pd.read_csv(out / f"{s}.csv", keep_default_na=False) for s in ("train", "val", "test")}
-    assert tables["test"].empty and list(tables["test"].columns) == list(index_lib.INDEX_COLUMNS)
+    assert all(list(df.columns) == list(index_lib.INDEX_COLUMNS) for df in tables.values())
+    scenes = {split: set(df["scene"]) for split, df in tables.items()}
+    assert not (scenes["train"] & scenes["val"] or scenes["train"] & scenes["test"] or scenes["val"] & scenes["test"])
     for split, df in tables.items():
         assert sum(meta["counts"][split].values()) == len(df)
         assert all((raw / p).is_file() for p in df["image"])

@@ -143,7 +143,8 @@ def test_stage_writes_all_tables_and_figure(tmp_path):
     assert rc == 0
     names = sorted(p.name for p in (tmp_path / "tables").iterdir())
     assert names == sorted([f"table{t}.{e}" for t in ("1", "2", "3", "4", "S1") for e in ("md", "tex", "csv")]
-                           + ["significance.csv", "significance.md", "depth_ranges.csv", "depth_ranges.md"])
+                           + ["significance.csv", "significance.md", "depth_ranges.csv", "depth_ranges.md",
+                              "claims.csv", "claims.md"])
     assert (tmp_path / "fig" / "qualitative.png").stat().st_size > 1000
     assert "not run" in (tmp_path / "tables" / "table2.md").read_text()
 

@@ -166,6 +166,64 @@ def test_ra_no_adverse_sample_means_no_prior_term():
     assert obj.step(_batch(("day", "day")))["prior"].item() == 0.0
 
 
+def _ra(prior: str, reweight: bool = True, p: TrainRAParams = RA) -> RAObjective:
+    obj = RAObjective(_model(2), _model(1), _model(0), p, RAVariant(reweight=reweight, prior=prior), prior=PRIOR,
+                      dist_day=torch.full((10,), 0.1), num_scales=4, cv_edge_mask="fixed", static_camera_p=0.25,
+                      zero_pose_p=0.25, height=H, width=W, lr=1e-3)
+    obj.train_mode()
+    return obj
+
+
+# RA's terms on this fixed batch before it stopped computing L_d and L_feat (the values it then discarded).
+RA_TERMS_BEFORE = {"cd": 0.19059470295906067, "prior": -1.1546030691533815e-05, "cv": 0.3981623947620392,
+                   "rot": 1.8937347476821742e-06, "trans": 8.622558311799366e-07, "loss": 0.5887483358383179}
+
+
+def test_ra_computes_only_its_terms_and_they_are_unchanged(monkeypatch):
+    from syn2real.losses import distill
+
+    def unused(*args, **kwargs):
+        raise AssertionError("RA does not use L_d or L_feat")
+
+    monkeypatch.setattr(distill, "depth_pseudo_label_loss", unused)
+    monkeypatch.setattr(distill, "feature_loss", unused)
+    obj = _ra("kl")
+    torch.manual_seed(5)  # the student's matching augmentation
+    terms = obj.step(_batch(("day", "night")))
+    assert list(terms) == list(RA_TERMS_BEFORE)
+    for name, value in RA_TERMS_BEFORE.items():
+        assert terms[name].item() == pytest.approx(value, rel=1e-5, abs=1e-12), name
+
+
+@pytest.mark.filterwarnings("ignore:reduction. 'mean' divides")
+def test_ra_code_direction_floors_the_student_histogram_as_the_authors(monkeypatch):
+    import dataclasses
+
+    import torch.nn.functional as F
+
+    from syn2real.losses import histogram
+
+    seen, soft, kl = {}, histogram.soft_histogram, histogram.kl_prior_loss
+
+    def spy_soft(*args):
+        seen["raw"] = soft(*args)
+        return seen["raw"]
+
+    def spy_kl(p_adv, *args):
+        seen["p_adv"] = p_adv
+        return kl(p_adv, *args)
+
+    monkeypatch.setattr(histogram, "soft_histogram", spy_soft)
+    monkeypatch.setattr(histogram, "kl_prior_loss", spy_kl)
+    obj = _ra("kl", p=dataclasses.replace(RA, kl_direction="code"))
+    terms = obj.step(_batch(("day", "night")))
+    assert (seen["raw"] == 0).any()  # the untrained student leaves far bins empty: log 0 without the floor
+    p_adv = seen["p_adv"]
+    assert (p_adv > 0).all() and p_adv.sum().item() == pytest.approx(1.0)
+    expected = RA.kl_weight * F.kl_div(p_adv.log(), obj.dist_day, reduction="mean")
+    assert torch.isfinite(terms["prior"]) and terms["prior"].item() == pytest.approx(expected.item(), rel=1e-6)
+
+
 def test_day_ground_truth_warping_supervises_the_pose_net():
     import dataclasses
 

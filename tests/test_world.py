@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 import yaml
 
+from syn2real.config import load_params
 from syn2real.world import layout as L
 from syn2real.world.camera import Camera, ego_trajectory, intrinsics, rotation
-from syn2real.world.conditions import CONDITIONS
+from syn2real.world.conditions import CONDITIONS, physics_table
 from syn2real.world.dataset import COLUMNS, write_preset
 from syn2real.world.generator import (assign_conditions, frame_camera, frame_input, lidar_from_depth,
                                       plan_scene, render_plan_frame)
@@ -24,16 +25,18 @@ from syn2real.world.styles import STYLES
 from syn2real.world.textures import NoiseBank, pulse_cover
 
 FPS = 12.0
+KNOBS = load_params(Path(__file__).resolve().parents[1] / "params.yaml")["world"].physics  # world.physics
+PHYSICS = physics_table(KNOBS)
 
 
 def tiny_preset(style="boulevard", conditions=None, stop_prob=0.0, h=32, w=96, speed=8.0):
     return types.SimpleNamespace(style=style, scenes=2, frames_per_scene=4, height=h, width=w, hfov_deg=70.0,
                                  camera_height=1.5, speed_mps=speed, stop_prob=stop_prob, lidar_beams=8,
-                                 conditions=conditions or {"day": 0.5, "night": 0.5})
+                                 conditions=conditions or {"day": 0.5, "night": 0.5}, physics={})
 
 
 def tiny_world(**presets):
-    return types.SimpleNamespace(seed=3, fps=FPS, oracle_frames=1, presets=presets)
+    return types.SimpleNamespace(seed=3, fps=FPS, oracle_frames=1, physics=KNOBS, presets=presets)
 
 
 @pytest.fixture(scope="module")
@@ -95,17 +98,27 @@ def test_frames_csv_schema(generated):
     assert {r["condition"] for r in rows} == {"day", "night"}
 
 
-def test_oracle_shares_depth_and_matches_main_frame(generated):
+def test_oracle_scenes_share_depth_and_belong_to_no_split(generated):
+    """The oracle renders one frame under every condition with one depth map, on scenes of its own: none of
+    them is a frames.csv scene, so no split (and no model) ever sees them."""
     out = generated[0]
     oracle = _rows(out / "oracle.csv")
     assert sorted(r["condition"] for r in oracle) == sorted(CONDITIONS)
-    assert len({r["depth"] for r in oracle}) == 1
-    main = {(r["scene"], r["frame"]): r for r in _rows(out / "frames.csv")}
-    own = main[(oracle[0]["scene"], oracle[0]["frame"])]
-    same = [r for r in oracle if r["condition"] == own["condition"]][0]
-    assert (out / same["image"]).read_bytes() == (out / own["image"]).read_bytes()
+    assert len({r["depth"] for r in oracle}) == 1 and oracle[0]["depth"].startswith("oracle/depth/")
+    depth = cv2.imread(str(out / oracle[0]["depth"]), cv2.IMREAD_UNCHANGED)
+    assert depth.shape == (32, 96) and (depth > 0).any()
+    assert not {r["scene"] for r in oracle} & {r["scene"] for r in _rows(out / "frames.csv")}
     images = [cv2.imread(str(out / r["image"])) for r in oracle]
     assert all(not np.array_equal(images[0], im) for im in images[1:])
+
+
+def test_oracle_picks_spread_over_scenes_and_frames():
+    from syn2real.world.generator import oracle_picks
+
+    plans = [types.SimpleNamespace(traj=types.SimpleNamespace(s=np.zeros(12))) for _ in range(3)]
+    picks = oracle_picks(plans, 6)
+    assert picks == [(0, 3), (1, 3), (2, 3), (0, 9), (1, 9), (2, 9)]
+    assert oracle_picks(plans, 0) == [] and len(oracle_picks(plans, 36)) == 36
 
 
 def test_road_depth_matches_plane_formula(noise):
@@ -117,9 +130,9 @@ def test_road_depth_matches_plane_formula(noise):
     veh = L.Vehicles(*([np.zeros(0)] * 3), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool),
                      np.zeros(0))
     scene = L.Scene(empty, veh, np.zeros((0, 3)), np.ones(3), np.zeros((0, 5)), STYLES["boulevard"], 0)
-    plan = plan_scene("nuscenes", tiny_preset(), 3, FPS, noise, 0, "day")
+    plan = plan_scene("nuscenes", tiny_preset(), 3, FPS, noise, 0, "day", PHYSICS)
     fi = FrameInput(scene, plan.light, plan.materials, 0.0, 0.0)
-    _, depth = render_frame(cam, fi, "day", np.random.default_rng(0))
+    _, depth = render_frame(cam, fi, PHYSICS["day"], np.random.default_rng(0))
     v = np.arange(H) + 0.5 - K[1, 2]
     expected = np.where(v > 0, h * K[1, 1] / np.where(v > 0, v, 1), 0.0)
     expected = np.where(expected < 250, expected, 0.0)
@@ -128,11 +141,11 @@ def test_road_depth_matches_plane_formula(noise):
 
 def test_scene_ground_pixels_match_pose(noise):
     """In a full scene, every road pixel's depth equals the plane depth derived from T_wc and K."""
-    plan = plan_scene("nuscenes", tiny_preset(h=48, w=144), 3, FPS, noise, 1, "day")
+    plan = plan_scene("nuscenes", tiny_preset(h=48, w=144), 3, FPS, noise, 1, "day", PHYSICS)
     cam = frame_camera(plan, 2)
     fi = frame_input(plan, 2)
     hits = cast(cam, frame_prims(fi), 220.0)
-    _, depth = render_frame(cam, fi, "day", np.random.default_rng(0))
+    _, depth = render_frame(cam, fi, PHYSICS["day"], np.random.default_rng(0))
     T, K = cam.T_wc, plan.K
     vv, uu = np.nonzero((hits.pid == GROUND_ID) & (depth > 0))
     assert len(vv) > 200
@@ -163,7 +176,7 @@ def test_generated_poses_consistent_with_speed(generated):
 
 
 def _oracle_frame(noise, style="boulevard", index=0):
-    plan = plan_scene("nuscenes", tiny_preset(style=style, h=64, w=192), 3, FPS, noise, index, "day")
+    plan = plan_scene("nuscenes", tiny_preset(style=style, h=64, w=192), 3, FPS, noise, index, "day", PHYSICS)
     images = {c: render_plan_frame(plan, 1, c, 3, "nuscenes", 8) for c in CONDITIONS}
     return images
 

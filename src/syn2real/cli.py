@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("syn2real.stages.evaluate", "metrics per condition for one weights folder on one test set"),
     "figures": ("syn2real.stages.figures", "synthetic-vs-real gap (figure + gap.json) and consistency maps"),
     "tables": ("syn2real.stages.tables", "the paper's tables and figures from our metrics"),
+    "calibration": ("syn2real.stages.calibration", "the world's calibration targets: paper, measured, met"),
     "predict": ("syn2real.stages.predict", "depth for your own images from a Manydepth-format folder"),
     "params": ("syn2real.stages.params_tool", "validate params.yaml or switch it to a profile"),
     "doctor": ("syn2real.stages.doctor", "versions, devices, dataset roots, DAG agreement"),
@@ -74,7 +75,9 @@ def one_paragraph(err: BaseException) -> str:
 
 
 PIPELINE_STAGES = frozenset(COMMANDS) - {"predict", "params", "doctor"}
-STAGE_TIMES = Path("reports/benchmarks/stage_times.tsv")
+# An ignored log (logs/ is in .gitignore): a run never dirties the git tree. A run worth keeping is copied
+# to reports/benchmarks/ by hand (README "Results" says which).
+STAGE_TIMES = Path("logs/stage_times.tsv")
 
 
 def log_stage_time(name: str, argv: list[str], seconds: float, code: int) -> None:

@@ -57,7 +57,7 @@ class EvalSpec:
 
 @dataclasses.dataclass(frozen=True)
 class ReplicateParams:
-    """Seed replicates of the training chain (stages *_seed); `seeds` empty: none exist."""
+    """Seed replicates of the adaptation chain (stages *_seed) from the one day model; `seeds` empty: none."""
     seeds: tuple[int, ...]
     datasets: tuple[str, ...]
     sa_variants: tuple[str, ...]
@@ -90,6 +90,111 @@ class PresetParams:
     stop_prob: float = spec(ge=0, le=1)
     lidar_beams: int = spec(ge=1)
     conditions: dict[str, float]
+    physics: dict[str, dict[str, Any]]  # partial override of world.physics ({condition: {knob: value}})
+
+
+@dataclasses.dataclass(frozen=True)
+class ConditionPhysics:
+    """Knobs every condition has: sky light and camera (meanings and units: `world.physics` in params.yaml)."""
+
+    ambient: tuple[float, ...]
+    exposure: float = spec(gt=0)
+    gain: float = spec(gt=0)
+    shot_noise: float = spec(ge=0)
+    read_noise: float = spec(ge=0)
+    glare: float = spec(ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class DayPhysics(ConditionPhysics):
+    sun: float = spec(ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class NightPhysics(ConditionPhysics):
+    city_lights: float = spec(ge=0)
+    lamp_lumens: float = spec(ge=0)
+    vehicle_lights: float = spec(ge=0)
+    headlights: float = spec(ge=0)
+    headlight_width: float = spec(gt=0)
+    headlight_cutoff: float = spec(ge=-0.5, le=0.5)
+
+
+@dataclasses.dataclass(frozen=True)
+class FogPhysics(ConditionPhysics):
+    vehicle_lights: float = spec(ge=0)
+    haze: float = spec(ge=0)
+    visibility: tuple[float, ...]
+    airlight: float = spec(ge=0)
+    veil: float = spec(ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class RainPhysics(ConditionPhysics):
+    sun: float = spec(ge=0)
+    vehicle_lights: float = spec(ge=0)
+    haze: float = spec(ge=0)
+    visibility: tuple[float, ...]
+    airlight: float = spec(ge=0)
+    wet_road_albedo: float = spec(ge=0, le=1)
+    wet_albedo: float = spec(ge=0, le=1)
+    reflectance: float = spec(ge=0)
+    puddles: float = spec(ge=0)
+    streak_density: float = spec(ge=0)
+    streak_length: tuple[float, ...]
+    streak_opacity: tuple[float, ...]
+    streak_brightness: float = spec(ge=0)
+    droplets: tuple[int, ...]
+    droplet_size: tuple[float, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsParams:
+    """`world.physics`: one set of knobs per condition (`syn2real.world.conditions.Physics` renders them)."""
+
+    day: DayPhysics
+    night: NightPhysics
+    rain: RainPhysics
+    fog: FogPhysics
+
+
+# Tuple-valued physics knobs: (length, smallest allowed entry, entries must not decrease).
+_PHYSICS_TUPLES = {"ambient": (3, 0.0, False), "visibility": (2, 1e-6, True), "streak_length": (2, 0.0, True),
+                   "streak_opacity": (2, 0.0, True), "droplets": (2, 0, True), "droplet_size": (2, 0.0, True)}
+
+
+def _check_physics(physics: PhysicsParams, key: str) -> None:
+    """Lengths and ranges of the tuple-valued knobs (the scalar ones are checked by their `spec`)."""
+    for cond in CONDITIONS:
+        knobs = getattr(physics, cond)
+        for name, (length, low, ordered) in _PHYSICS_TUPLES.items():
+            value = getattr(knobs, name, None)
+            if value is None:
+                continue
+            if len(value) != length or min(value) < low or (ordered and list(value) != sorted(value)):
+                shape = f"{length} numbers >= {low}" + (", the first not above the second" if ordered else "")
+                raise ParamsError(f"params key '{key}.{cond}.{name}' = {list(value)} is invalid: it must be {shape}.")
+    if physics.rain.streak_opacity[1] > 1:
+        raise ParamsError(f"params key '{key}.rain.streak_opacity' = {list(physics.rain.streak_opacity)} is out "
+                          f"of range: opacities are at most 1.")
+
+
+def merge_physics(base: PhysicsParams, override: Mapping[str, Any], key: str) -> PhysicsParams:
+    """`base` with a partial `{condition: {knob: value}}` override merged in, parsed and checked under `key`."""
+    if not isinstance(override, Mapping):
+        raise ParamsError(f"params key '{key}' must be a mapping of conditions, got {type(override).__name__}.")
+    unknown = sorted(set(override) - set(CONDITIONS))
+    if unknown:
+        raise ParamsError(f"params key '{key}' names unknown condition(s) {unknown}; choose from {list(CONDITIONS)}.")
+    raw = {}
+    for cond in CONDITIONS:
+        extra = override.get(cond) or {}
+        if not isinstance(extra, Mapping):
+            raise ParamsError(f"params key '{key}.{cond}' must be a mapping of knobs, got {type(extra).__name__}.")
+        raw[cond] = {**dataclasses.asdict(getattr(base, cond)), **extra}
+    merged = parse_dataclass(PhysicsParams, raw, key)
+    _check_physics(merged, key)
+    return merged
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,7 +202,17 @@ class WorldParams:
     seed: int
     fps: float = spec(gt=0)
     oracle_frames: int = spec(ge=0)
+    physics: PhysicsParams
     presets: dict[str, PresetParams]
+
+    def __post_init__(self) -> None:
+        _check_physics(self.physics, "world.physics")
+        for name in self.presets:
+            self.physics_for(name)  # a bad preset override fails when the file is read, naming its key
+
+    def physics_for(self, preset: str) -> PhysicsParams:
+        """`world.physics` with `world.presets.<preset>.physics` (a partial override) merged over it."""
+        return merge_physics(self.physics, self.presets[preset].physics, f"world.presets.{preset}.physics")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,6 +285,31 @@ class TrainParams:
 
 
 @dataclasses.dataclass(frozen=True)
+class ConvergenceParams:
+    """A training stage's convergence criterion (`syn2real.train.convergence`).
+
+    Attributes:
+        window: share of the steps in one window; converged if the mean total loss over the last window is
+            within `loss_tol` (relative) of its mean over the window before.
+        loss_tol: relative tolerance of that loss plateau check.
+    """
+    window: float = spec(gt=0, le=0.5)
+    loss_tol: float = spec(gt=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class DayConvergenceParams(ConvergenceParams):
+    """The day model's criterion: the loss plateau and the day AbsRel on the val split.
+
+    Attributes:
+        val_tol: converged only if the relative AbsRel improvement between the last two measurements is below.
+        val_every: epochs between val measurements (the last epoch is always measured).
+    """
+    val_tol: float = spec(gt=0)
+    val_every: int = spec(ge=1)
+
+
+@dataclasses.dataclass(frozen=True)
 class TrainDayParams:
     consistency: bool
     warp_pose: Literal["predicted", "ground_truth"]
@@ -183,6 +323,7 @@ class TrainDayParams:
     freeze_teacher_epoch: int = spec(ge=0)
     static_camera_p: float = spec(ge=0, le=1)
     zero_pose_p: float = spec(ge=0, le=1)
+    convergence: DayConvergenceParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,6 +350,7 @@ class TrainSAParams:
     zero_pose_p: float = spec(ge=0, le=1)
     mix: dict[str, float]
     variants: dict[str, SAVariant]
+    convergence: ConvergenceParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -231,6 +373,7 @@ class TrainRAParams:
     static_camera_p: float = spec(ge=0, le=1)
     zero_pose_p: float = spec(ge=0, le=1)
     variants: dict[str, RAVariant]
+    convergence: ConvergenceParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -251,6 +394,43 @@ class TablesParams:
     bootstrap_resamples: int = spec(ge=100)
 
 
+@dataclasses.dataclass(frozen=True)
+class RatioTarget:
+    """An adverse / day error ratio of one evaluation: met within `target` +- `tolerance`, or at `at_least`."""
+
+    evaluation: str                     # a key of dag.evals (its metrics JSON is read)
+    condition: Literal["night", "rain", "fog"]
+    metric: Literal["abs_rel", "sq_rel", "rmse", "rmse_log"]
+    paper: float | None                 # the paper's ratio (real data)
+    target: float | None
+    tolerance: float | None = spec(ge=0)
+    at_least: float | None
+
+
+@dataclasses.dataclass(frozen=True)
+class GapTarget:
+    """The SA model's synthetic-vs-real AbsRel gap (%) on the paired oracle (`figures` stage, gap.json)."""
+
+    dataset: Literal["nuscenes", "robotcar", "drivingstereo"]
+    condition: Literal["night", "rain", "fog"]
+    paper: float | None                 # the paper's gap (%)
+    at_least: float                     # smallest gap (%) that meets the target
+    min_frames: int = spec(ge=1)        # fewest paired oracle frames it must be measured on
+
+
+@dataclasses.dataclass(frozen=True)
+class CalibrationParams:
+    ratios: dict[str, RatioTarget]
+    gaps: dict[str, GapTarget]
+
+    def __post_init__(self) -> None:
+        for name, r in self.ratios.items():
+            if (r.target is None) != (r.tolerance is None) or (r.target is None) == (r.at_least is None):
+                raise ParamsError(f"params key 'calibration.ratios.{name}' needs either 'target' and 'tolerance' "
+                                  f"or 'at_least' (the others null); got target={r.target}, "
+                                  f"tolerance={r.tolerance}, at_least={r.at_least}.")
+
+
 SECTIONS: dict[str, type] = {
     "dag": DagParams,
     "world": WorldParams,
@@ -265,6 +445,7 @@ SECTIONS: dict[str, type] = {
     "train_ra": TrainRAParams,
     "evaluate": EvaluateParams,
     "tables": TablesParams,
+    "calibration": CalibrationParams,
 }
 
 
@@ -420,13 +601,13 @@ def _check_replicates(p: Mapping[str, Any]) -> None:
     rep, key = p["dag"].replicates, "params key 'dag.replicates"
     choices = {"datasets": tuple(p["dag"].baselines), "sa_variants": tuple(p["train_sa"].variants),
                "ra_variants": tuple(p["train_ra"].variants),
-               "runs": ("day", *rep.sa_variants, *rep.ra_variants)}
+               "runs": (*rep.sa_variants, *rep.ra_variants)}
     for field, allowed in choices.items():
         for name in getattr(rep, field):
             if name not in allowed:
                 raise ParamsError(f"{key}.{field}' names {name!r}; choose from {list(allowed)}"
                                   + (" (datasets need an evaluation split in dag.baselines)." if field == "datasets"
-                                     else " (runs: day and the replicated SA/RA variants)." if field == "runs"
+                                     else " (runs: the replicated SA/RA variants; the day model is shared)." if field == "runs"
                                      else "."))
     if rep.ra_variants and p["train_ra"].init_from not in rep.sa_variants:
         raise ParamsError(f"{key}.sa_variants' must include train_ra.init_from = {p['train_ra'].init_from!r}: "

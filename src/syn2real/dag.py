@@ -19,8 +19,7 @@ _KEY_WILDCARDS = {
     "prior": ("dataset",), "figures": ("dataset",), "baselines": ("dataset",),
     "train_sa": ("dataset", "variant"), "train_ra": ("dataset", "variant"),
     "evaluate": ("test", "models", "run", "frames"),
-    "train_day_seed": ("dataset", "seed"), "train_sa_seed": ("dataset", "variant", "seed"),
-    "prior_seed": ("dataset", "seed"), "train_ra_seed": ("dataset", "variant", "seed"),
+    "train_sa_seed": ("dataset", "variant", "seed"), "train_ra_seed": ("dataset", "variant", "seed"),
     "evaluate_seed": ("dataset", "run", "frames", "seed"),
 }
 _LOG_SUFFIX = re.compile(r"\s*2>&1\s*\|\s*tee\s+(-a\s+)?\S+\s*(?=&&|$)")

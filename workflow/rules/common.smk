@@ -8,12 +8,13 @@ RA_VARIANTS = sorted({r["variant"] for r in RUNS["ra_runs"].values()})
 INIT_FROM = config["train_ra"]["init_from"]
 
 TRACKED = {
-    "generate": ["world.seed", "world.fps", "world.oracle_frames", "world.presets.{dataset}", "data.source",
-                 "data.roots.{dataset}"],
+    "generate": ["world.seed", "world.fps", "world.oracle_frames", "world.physics", "world.presets.{dataset}",
+                 "data.source", "data.roots.{dataset}"],
     "world_figure": [],
     "split": ["split.seed", "split.min_speed_mps", "split.fractions.{dataset}", "data.source"],
     "pair": ["pair", "data.height", "data.width"],
-    "train_day": ["model", "train", "train_day", "data"],
+    "train_day": ["model", "train", "train_day", "data", "evaluate.min_depth", "evaluate.caps.{dataset}",
+                  "evaluate.clamp_max", "evaluate.precision", "evaluate.batch_size"],
     "train_sa": ["model", "train", "data", "train_sa.epochs", "train_sa.mix", "train_sa.cv_edge_mask",
                  "train_sa.static_camera_p", "train_sa.zero_pose_p", "train_sa.variants.{variant}"],
     "prior": ["prior", "data", "model", "train.precision"],
@@ -31,7 +32,7 @@ TRACKED = {
                   "evaluate.protocols.{dataset}", "evaluate.batch_size", "evaluate.precision",
                   "evaluate.channels_last", "evaluate.figure_samples", "data.height", "data.width", "model",
                   "train.seed"],
-    "tables": ["tables", "dag", "data.source", "train.seed"],
+    "tables": ["tables", "calibration", "dag", "data.source", "train.seed"],
 }
 TRACKED["evaluate_seed"] = [k.replace("{test}", "{dataset}") for k in TRACKED["evaluate"]] + ["dag.baselines.{dataset}"]
 

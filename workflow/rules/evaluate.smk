@@ -65,6 +65,17 @@ rule baselines:
         " --frames multi --out {output.untrained} 2>&1 | tee -a {log}"
 
 
+def model_dirs():
+    """Every weights folder the DAG trains (dvc.yaml's `models` dep of the tables stage stands for the same):
+    the tables read each run's train.json to mark the runs that did not converge."""
+    trained = [f"models/{ds}/day" for ds in RUNS["train_datasets"]]
+    adapted = [*RUNS["sa_runs"].values(), *RUNS["ra_runs"].values()]
+    trained += [f"models/{r['dataset']}/{r['variant']}" for r in adapted]
+    rep = RUNS["replicates"]
+    return trained + [f"models/{ds}/{variant}-s{seed}" for ds in rep["datasets"]
+                      for variant in [*rep["sa_variants"], *rep["ra_variants"]] for seed in rep["seeds"]]
+
+
 rule tables:
     message: "The paper's tables from our metrics"
     input:
@@ -72,6 +83,7 @@ rule tables:
         gaps=expand("reports/metrics/{dataset}/gap.json", dataset=RUNS["train_datasets"]),
         baselines=[path for ds in RUNS["baselines"] for path in baseline_outputs(ds)],
         replicates=replicate_eval_outputs(),
+        models=model_dirs(),
         code=["src/syn2real/report", "src/syn2real/stages/tables.py"],
     output:
         tables=report(directory("reports/tables"), patterns=["{name}.csv"], caption="../report/tables.rst",
@@ -83,4 +95,5 @@ rule tables:
         "logs/tables.log",
     threads: workflow.cores  # same torch thread count as under DVC, so outputs match bit for bit
     shell:
-        "syn2real tables --metrics reports/metrics --out {output.tables} --figures reports/figures 2>&1 | tee {log}"
+        "syn2real tables --metrics reports/metrics --models models --out {output.tables} --figures reports/figures"
+        " --calibration 2>&1 | tee {log}"

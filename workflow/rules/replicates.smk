@@ -1,5 +1,6 @@
-# Seed replicates (dag.replicates): the chain day -> SA -> prior -> RA -> evaluate again with --seed, under
-# models/<ds>/<run>-s<seed>. With `seeds: []` no job of these rules is ever requested.
+# Seed replicates (dag.replicates): the adaptation chain SA -> RA -> evaluate again with --seed, under
+# models/<ds>/<run>-s<seed>, from the one day model and prior. With `seeds: []` no job of these rules is
+# ever requested.
 
 REP = RUNS["replicates"]
 SEED = r"\d+"
@@ -12,35 +13,12 @@ def replicate_eval_outputs():
             for ext in (".json", ".tsv", ".samples.npz")]
 
 
-rule train_day_seed:
-    message: "Daytime model on {wildcards.dataset}, seed {wildcards.seed}"
-    input:
-        index="data/index/{dataset}",
-        code=TRAIN_CODE + ["src/syn2real/stages/train_day.py"],
-    output:
-        weights=directory("models/{dataset}/day-s{seed}"),
-        curves="reports/plots/{dataset}/day-s{seed}.tsv",
-    params:
-        tracked=tracked("train_day"),
-    log:
-        "logs/train_day/{dataset}-s{seed}.log",
-    threads: workflow.cores
-    resources:
-        gpu=1,
-    wildcard_constraints:
-        dataset=one_of(REP["datasets"]),
-        seed=SEED,
-    shell:
-        "syn2real train_day --dataset {wildcards.dataset} --index {input.index} --out {output.weights}"
-        " --plots {output.curves} --seed {wildcards.seed} 2>&1 | tee {log}"
-
-
 rule train_sa_seed:
     message: "Synthetic adaptation {wildcards.variant} on {wildcards.dataset}, seed {wildcards.seed}"
     input:
         index="data/index/{dataset}",
         paired="data/paired/{dataset}",
-        day="models/{dataset}/day-s{seed}",
+        day="models/{dataset}/day",
         code=TRAIN_CODE + ["src/syn2real/stages/train_sa.py"],
     output:
         weights=directory("models/{dataset}/{variant}-s{seed}"),
@@ -62,36 +40,13 @@ rule train_sa_seed:
         " --seed {wildcards.seed} 2>&1 | tee {log}"
 
 
-rule prior_seed:
-    message: "Daytime depth distribution for {wildcards.dataset}, seed {wildcards.seed}"
-    input:
-        index="data/index/{dataset}",
-        day="models/{dataset}/day-s{seed}",
-        sa="models/{dataset}/" + INIT_FROM + "-s{seed}",
-        code=["src/syn2real/losses", "src/syn2real/stages/prior.py"],
-    output:
-        prior=directory("data/prior/{dataset}-s{seed}"),
-        figure="reports/figures/depth_distributions_{dataset}-s{seed}.png",
-    params:
-        tracked=tracked("prior"),
-    log:
-        "logs/prior/{dataset}-s{seed}.log",
-    threads: workflow.cores
-    wildcard_constraints:
-        dataset=one_of(REP["datasets"]),
-        seed=SEED,
-    shell:
-        "syn2real prior --dataset {wildcards.dataset} --index {input.index} --day {input.day} --sa {input.sa}"
-        " --out {output.prior} --figure {output.figure} 2>&1 | tee {log}"
-
-
 rule train_ra_seed:
     message: "Real adaptation {wildcards.variant} on {wildcards.dataset}, seed {wildcards.seed}"
     input:
         index="data/index/{dataset}",
-        day="models/{dataset}/day-s{seed}",
+        day="models/{dataset}/day",
         sa="models/{dataset}/" + INIT_FROM + "-s{seed}",
-        prior="data/prior/{dataset}-s{seed}",
+        prior="data/prior/{dataset}",
         code=TRAIN_CODE + ["src/syn2real/stages/train_ra.py"],
     output:
         weights=directory("models/{dataset}/{variant}-s{seed}"),

@@ -9,7 +9,7 @@ rule train_day:
     message: "Daytime Manydepth model on {wildcards.dataset}"
     input:
         index="data/index/{dataset}",
-        code=TRAIN_CODE + ["src/syn2real/stages/train_day.py"],
+        code=TRAIN_CODE + ["src/syn2real/evaluation", "src/syn2real/stages/train_day.py"],
     output:
         weights=directory("models/{dataset}/day"),
         curves="reports/plots/{dataset}/day.tsv",

@@ -84,12 +84,88 @@ def load_index(index_dir: Path, split: str, *, require_rows: bool = True) -> tup
     return table, root
 
 
+_JPEG_START, _JPEG_END = b"\xff\xd8", b"\xff\xd9"
+_PNG_START, _PNG_END = b"\x89PNG\r\n\x1a\n", b"IEND\xaeB`\x82"
+_TAIL_BYTES = 64
+
+
+def truncation(path: Path) -> str | None:
+    """Why a JPEG/PNG that decoded is incomplete, or None when it is complete (other formats: None).
+
+    OpenCV decodes a JPEG cut off mid-scan into a partly grey image with only libjpeg's "Premature end of JPEG
+    file" on stderr, and may do the like for a PNG. A complete JPEG ends with the end-of-image marker FFD9, a
+    PNG with its IEND chunk, so reading the first and last bytes tells; only a file with data after its end
+    marker (e.g. a phone's motion photo) is decoded once more, by Pillow, to be sure.
+    """
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+        size = fh.seek(0, 2)
+        fh.seek(max(0, size - _TAIL_BYTES))
+        tail = fh.read().rstrip(b"\x00")  # some writers pad the file after the end marker
+    if head.startswith(_JPEG_START):
+        kind, end, missing = "JPEG", _JPEG_END, "its end-of-image marker FFD9"
+    elif head.startswith(_PNG_START):
+        kind, end, missing = "PNG", _PNG_END, "its IEND chunk"
+    else:
+        return None
+    if tail.endswith(end) or _decodes_fully(path):
+        return None
+    return f"the {kind} file is truncated ({size} bytes, without {missing})"
+
+
+def _decodes_fully(path: Path) -> bool:
+    from PIL import Image, ImageFile
+
+    if ImageFile.LOAD_TRUNCATED_IMAGES:  # someone asked Pillow to accept truncated files: it cannot tell
+        return False
+    try:
+        with Image.open(path) as img:
+            img.load()
+    except Exception:  # noqa: BLE001 - any failure to decode the whole file means it is incomplete
+        return False
+    return True
+
+
+def restore_fix(path: Path) -> str:
+    """How to get a missing or damaged input file back, from where it lives (worded only on the error path).
+
+    The embedded world's frames are rendered again by their generate stage, synthetic versions by pair,
+    computed GT maps by split; a real dataset's files come only from its download.
+    """
+    from syn2real.data.sources.real_common import identify, restore_fix as real_fix
+
+    for folder in Path(path).absolute().parents:
+        if (folder / "SOURCE.json").is_file():  # a generate output
+            try:
+                info = json.loads((folder / "SOURCE.json").read_text())
+            except (OSError, ValueError):
+                info = {}
+            if info.get("source") == "procedural":
+                return f"regenerate it (`dvc repro -f generate@{info.get('preset') or folder.name}`)"
+            break
+        if (folder / "manifest.csv").is_file():  # a pair output (data/paired/<ds>)
+            return f"regenerate it (`dvc repro -f pair@{folder.name}`)"
+        if (folder / "meta.json").is_file() and (folder / "gt").is_dir():  # GT computed by split
+            try:
+                dataset = json.loads((folder / "meta.json").read_text()).get("dataset") or folder.name
+            except (OSError, ValueError):
+                dataset = folder.name
+            return f"rebuild it (`dvc repro -f split@{dataset}`)"
+    found = identify(Path(path))
+    if found is not None:
+        return real_fix(*found)
+    return ("regenerate it (`dvc repro -f generate@<ds>` for the embedded world, `dvc repro -f pair@<ds>` for "
+            "data/paired/), or, for a real dataset, restore it from the dataset's download")
+
+
 def read_rgb(path: Path) -> np.ndarray:
-    """8-bit RGB image (H, W, 3) uint8; a missing or undecodable file raises DataError naming it."""
+    """8-bit RGB image (H, W, 3) uint8; a missing, undecodable or truncated file raises DataError naming it."""
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
-        raise DataError(f"cannot read image '{path}': the file is missing or corrupt; regenerate it "
-                        f"(`dvc repro generate`, or `dvc repro pair` for data/paired/).")
+        raise DataError(f"cannot read image '{path}': the file is missing or corrupt; {restore_fix(path)}.")
+    cut = truncation(path)
+    if cut:
+        raise DataError(f"cannot read image '{path}': {cut}; {restore_fix(path)}.")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
@@ -98,7 +174,10 @@ def read_depth(path: Path, scale: float = 256.0) -> np.ndarray:
     raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if raw is None or raw.dtype != np.uint16 or raw.ndim != 2:
         raise DataError(f"cannot read depth '{path}' as a single-channel 16-bit PNG (missing, corrupt or "
-                        f"wrong format); regenerate it (`dvc repro generate`).")
+                        f"wrong format); {restore_fix(path)}.")
+    cut = truncation(path)
+    if cut:
+        raise DataError(f"cannot read depth '{path}': {cut}; {restore_fix(path)}.")
     return raw.astype(np.float32) / scale
 
 

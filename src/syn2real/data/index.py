@@ -174,11 +174,20 @@ def counts(index: Mapping[str, pd.DataFrame]) -> dict[str, dict[str, int]]:
             for split, df in index.items()}
 
 
-def counts_table(table: Mapping[str, Mapping[str, int]]) -> str:
-    """Plain-text table: one row per split, one column per condition, plus a total."""
+def counts_table(table: Mapping[str, Mapping[str, int]], totals: Mapping[str, int] | None = None) -> str:
+    """Plain-text table: one row per split, one column per condition group, plus the split's total.
+
+    Args:
+        table: {split: {condition group: samples}}, e.g. `counts` or md4all's overlapping groups.
+        totals: {split: distinct samples}; needed where the groups overlap (a night-rain sample counts in
+            both night and rain). None sums the groups, right only for disjoint ones such as `counts`'s.
+
+    Returns:
+        The table, columns right-aligned.
+    """
     conditions = sorted({c for row in table.values() for c in row})
     header = ["split", *conditions, "total"]
-    rows = [[split, *(str(table[split].get(c, 0)) for c in conditions), str(sum(table[split].values()))]
-            for split in table]
+    rows = [[split, *(str(table[split].get(c, 0)) for c in conditions),
+             str(sum(table[split].values()) if totals is None else totals[split])] for split in table]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     return "\n".join("  ".join(cell.rjust(w) for cell, w in zip(r, widths)) for r in [header, *rows])

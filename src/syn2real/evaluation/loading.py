@@ -11,6 +11,30 @@ import torch
 from syn2real.errors import UserError
 
 
+def resolve_device(name: str | torch.device, flag: str = "--device") -> torch.device:
+    """A torch device the machine has; a malformed name, or a CUDA/MPS device without that GPU, is a UserError
+    (torch would fail later with a driver RuntimeError or an assertion)."""
+    try:
+        device = torch.device(name)
+    except (RuntimeError, TypeError) as err:
+        raise UserError(f"{flag} {name!s} is not a torch device name ({err}); use cpu, cuda or cuda:<index>, "
+                        f"or leave {flag} out to use the GPU when there is one.") from err
+    if device.type == "cuda":
+        count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+        if count == 0:
+            raise UserError(f"{flag} {name!s}: this machine has no usable CUDA GPU (torch {torch.__version__} "
+                            f"sees none: no NVIDIA driver, CUDA_VISIBLE_DEVICES empty, or a CPU-only torch "
+                            f"build); use {flag} cpu, or leave {flag} out to pick the GPU when there is one.")
+        if device.index is not None and device.index >= count:
+            raise UserError(f"{flag} {name!s}: this machine has {count} CUDA GPU(s), numbered 0 to {count - 1}; "
+                            f"pick one of them or use {flag} cpu.")
+    elif device.type == "mps" and not (hasattr(torch.backends, "mps") and torch.backends.mps.is_available()):
+        raise UserError(f"{flag} {name!s}: Apple's MPS backend is not available here; use {flag} cpu.")
+    elif device.type not in ("cpu", "cuda", "mps"):
+        raise UserError(f"{flag} {name!s}: device type '{device.type}' is not supported here; use cpu or cuda.")
+    return device
+
+
 def load_model(weights: str | Path, params: dict, device: torch.device, *, channels_last: bool = False) -> Any:
     """Load any Manydepth-format weights folder (architecture inferred from its files) in eval mode.
 
@@ -25,6 +49,7 @@ def load_model(weights: str | Path, params: dict, device: torch.device, *, chann
     """
     from syn2real.models import load_weights_folder
 
+    device = resolve_device(device)
     folder = Path(weights)
     if not folder.is_dir():
         raise UserError(f"weights folder '{folder}' does not exist; train it first (e.g. `dvc repro`) or pass "

@@ -25,8 +25,8 @@ SOFTNESS = 1 / 20  # paper a = L / 20
 # 2-core box); on a GPU large chunks keep kernel launches few while memory stays bounded (128 MiB).
 MAX_ELEMENTS_CPU = 2**16
 MAX_ELEMENTS_GPU = 2**25
-KL_EPS = 1e-7  # floor inside the logarithms (the code adds 1e-7 before normalising)
-# The authors' code (official-implementation.md §2): centres linspace(d_min, d_max, K), width and bandwidth.
+KL_EPS = 1e-7  # "paper" floor inside the logarithms; the authors add it to every bin's pixel sum (floor_histogram)
+# The authors' released trainers (nuScenes, RobotCar): centres linspace(d_min, d_max, K), width and bandwidth.
 OFFICIAL_NUSCENES = {"num_centers": 257, "bin_width": 76.5 / 256, "softness": 1 / 2}
 OFFICIAL_ROBOTCAR = {"num_centers": 101, "bin_width": 76.5 / 101, "softness": 1 / 10}
 
@@ -152,8 +152,25 @@ def official_histogram(
     centers = torch.linspace(d_min, d_max, num_centers, device=depth.device, dtype=torch.float64)
     edges = torch.cat([centers - bin_width / 2, centers + bin_width / 2])
     s = _mean_sigmoid(depth, edges, softness * bin_width, max_elements)
-    h = s[:num_centers] - s[num_centers:] + eps / depth.numel()
-    return (h / h.sum()).to(_work_dtype(depth))
+    return floor_histogram(s[:num_centers] - s[num_centers:], depth.numel(), eps).to(_work_dtype(depth))
+
+
+def floor_histogram(p: Tensor, num_pixels: int, eps: float = KL_EPS) -> Tensor:
+    """The authors' normalisation of a pixel-mean histogram: h = P + eps / pixels, then h / Σ h.
+
+    Their code adds `eps` to every bin's pixel sum before dividing by the pixel count, so no bin is 0 and
+    `log h` is finite; the renormalisation hands the share of pixels outside the range to the bins.
+
+    Args:
+        p: histogram as a share of all pixels, (N,), e.g. `soft_histogram`'s.
+        num_pixels: pixels it was computed over (N·H·W for a batch).
+        eps: added to every bin's pixel sum.
+
+    Returns:
+        Probabilities, (N,), positive, summing to 1.
+    """
+    h = p + eps / num_pixels
+    return h / h.sum()
 
 
 def hard_histogram(depth: Tensor, num_bins: int = NUM_BINS, d_min: float = D_MIN, d_max: float = D_MAX) -> Tensor:
@@ -179,23 +196,26 @@ def kl_prior_loss(
 ) -> Tensor:
     """L_dis^KL between the student's histogram on adverse images and the daytime prior.
 
-    "paper" (Eq. 13): Σ_n P_adv log(P_adv / P_day). "code": `F.kl_div(log P_adv, P_day, 'mean')`
-    = (1/N) Σ_n P_day log(P_day / P_adv) = KL(P_day || P_adv) / N.
+    "paper" (Eq. 13): Σ_n P_adv log(P_adv / P_day), both floored at `eps` inside the logarithms. "code": the
+    authors' `F.kl_div(P_adv.log(), P_day, reduction='mean')` = (1/N) Σ_n P_day log(P_day / P_adv) =
+    KL(P_day || P_adv) / N, with no floor: the authors' only floor is the one their histogram adds before
+    normalising (`official_histogram`, `floor_histogram`). A student bin at exactly 0 where P_day > 0 makes
+    it infinite, as in their code; bins where P_day = 0 add 0 with no gradient (F.kl_div: NaN if P_adv = 0).
 
     Args:
         p_adv: student histogram, (N,).
         p_day: daytime prior, (N,); never receives a gradient.
         direction: "paper" or "code".
-        eps: floor inside the logarithms (empty bins).
+        eps: floor inside the logarithms of "paper" (empty bins); "code" does not use it.
 
     Returns:
         Scalar loss, 0 when the two are equal.
     """
     p_day = p_day.detach()
-    log_ratio = p_adv.clamp_min(eps).log() - p_day.clamp_min(eps).log()
     if direction == "paper":
-        return (p_adv * log_ratio).sum()
+        return (p_adv * (p_adv.clamp_min(eps).log() - p_day.clamp_min(eps).log())).sum()
     if direction == "code":
-        return (-p_day * log_ratio).mean()
+        log_adv = torch.where(p_day > 0, p_adv, 1.0).log()  # where P_day = 0: no 0 * log 0, no 0/0 gradient
+        return (torch.xlogy(p_day, p_day) - p_day * log_adv).mean()
     raise UserError(f"unknown train_ra.kl_direction '{direction}'; use 'paper' (KL(P_adv||P_day)) or "
                     f"'code' (the authors' F.kl_div 'mean', KL(P_day||P_adv)/N).")

@@ -5,6 +5,11 @@ A folder holds ``encoder.pth`` (state dict + ``height``, ``width``, ``min_depth_
 with Manydepth's names and shapes, so folders released by Manydepth's and the paper's authors load here and
 ours load there. What the Manydepth format does not record (cost-volume mode, disparity range, high-level
 bins) we write to a sidecar ``model.json``; for a foreign folder it comes from the ``model`` params.
+
+Before a folder is used, what it says about itself must agree: the size, bins and ResNet depth stored in
+``encoder.pth`` against ``model.json`` and against the ``model`` / ``data`` config that training recorded in
+``train.json`` (a folder written by `syn2real train_*`). A contradiction (e.g. an ``encoder.pth`` of a 64x128
+model in a folder whose ``train.json`` says 64x96) is an error listing every mismatched key.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ REQUIRED = ("encoder.pth", "depth.pth", "pose_encoder.pth", "pose.pth")
 MONO = ("mono_encoder.pth", "mono_depth.pth")
 ENCODER_META = ("height", "width", "min_depth_bin", "max_depth_bin")
 SIDECAR = "model.json"
+SUMMARY = "train.json"
 SIDECAR_KEYS = ("cost_volume_mode", "min_depth", "max_depth", "hl_num_bins")
 # Parameter-free extras in released encoders (Syn2Real-Depth's nuScenes high-level backprojector).
 TOLERATED_PREFIXES = ("backprojector_high_level.", "projector_high_level.", "projector.")
@@ -91,6 +97,21 @@ def _check_folder(folder: Path) -> bool:
     return all(mono)
 
 
+def _read_json(path: Path) -> dict[str, Any] | None:
+    """A metadata JSON of the folder (None when absent); an unreadable one is a UserError naming it."""
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        raise UserError(f"cannot read '{path}' ({err}); it is damaged: copy the weights folder again from the "
+                        f"run that wrote it, or retrain it.") from err
+    if not isinstance(data, dict):
+        raise UserError(f"'{path}' holds a JSON {type(data).__name__}, not an object; copy the weights folder "
+                        f"again from the run that wrote it, or retrain it.")
+    return data
+
+
 def _infer_params(folder: Path, enc: dict[str, Any], p: ModelParams | None) -> tuple[ModelParams, int, int]:
     path = folder / "encoder.pth"
     absent = [k for k in (*ENCODER_META, "layer0.0.weight", "reduce_conv.0.weight") if k not in enc]
@@ -98,11 +119,14 @@ def _infer_params(folder: Path, enc: dict[str, Any], p: ModelParams | None) -> t
         raise UserError(f"'{path}' is not a Manydepth ResnetEncoderMatching checkpoint: it lacks {absent}.")
     num_layers = 50 if "layer1.1.0.conv3.weight" in enc else 18
     bins = int(enc["reduce_conv.0.weight"].shape[1]) - NUM_CH_ENC[num_layers][1]
-    side = folder / SIDECAR
-    extra = json.loads(side.read_text()) if side.is_file() else None
+    extra = _read_json(folder / SIDECAR)
     if extra is None and p is None:
         raise UserError(f"weights folder '{folder}' has no {SIDECAR} (a foreign Manydepth folder); pass the "
                         f"model params (cost_volume_mode, min_depth, max_depth, hl_num_bins) to load it.")
+    absent = [k for k in SIDECAR_KEYS if extra is not None and k not in extra]
+    if absent:
+        raise UserError(f"'{folder / SIDECAR}' lacks {absent}; copy the weights folder again from the run that "
+                        f"wrote it, or retrain it.")
     fields = {k: extra[k] for k in SIDECAR_KEYS} if extra is not None else {}
     base = p if p is not None else ModelParams(num_layers=num_layers, pretrained_path=None, num_depth_bins=bins,
                                                min_depth_bin=1.0, max_depth_bin=2.0, **fields)
@@ -110,6 +134,48 @@ def _infer_params(folder: Path, enc: dict[str, Any], p: ModelParams | None) -> t
                                    min_depth_bin=float(enc["min_depth_bin"]),
                                    max_depth_bin=float(enc["max_depth_bin"]), **fields)
     return inferred, int(enc["height"]), int(enc["width"])
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return float(a) == float(b)
+    return a == b
+
+
+def check_consistency(folder: str | Path, params: ModelParams, height: int, width: int) -> None:
+    """Raise unless the folder's records agree with what `encoder.pth` holds (see the module docstring).
+
+    Args:
+        folder: the weights folder.
+        params, height, width: what `_infer_params` read from the files (ResNet depth and bins from the
+            encoder's tensors, input size from its ``height`` / ``width``, the rest from ``model.json``).
+
+    Raises:
+        UserError: listing every key on which ``encoder.pth``, ``model.json`` and ``train.json`` disagree.
+    """
+    folder = Path(folder)
+    sidecar = _read_json(folder / SIDECAR) or {}
+    summary = _read_json(folder / SUMMARY) or {}
+    config = summary.get("config") if isinstance(summary.get("config"), dict) else {}
+    recorded = {section: config.get(section) if isinstance(config.get(section), dict) else {}
+                for section in ("model", "data")}
+    encoder = {"data.height": height, "data.width": width, "model.num_layers": params.num_layers,
+               "model.num_depth_bins": params.num_depth_bins}
+    side = {f"model.{k}": v for k, v in sidecar.items() if k in ("num_layers", "num_depth_bins", *SIDECAR_KEYS)}
+    train = {f"{section}.{k}": v for section, values in recorded.items() for k, v in values.items()}
+    problems = []
+    for key, value in encoder.items():
+        for name, other in (("model.json", side), (SUMMARY, train)):
+            if key in other and not _same(value, other[key]):
+                problems.append(f"{key}: encoder.pth has {value!r}, {name} says {other[key]!r}")
+    for key in sorted(set(side) - set(encoder)):
+        if key in train and not _same(side[key], train[key]):
+            problems.append(f"{key}: model.json says {side[key]!r}, {SUMMARY} says {train[key]!r}")
+    if problems:
+        raise UserError(f"weights folder '{folder}' contradicts itself, so it cannot be used: "
+                        f"{'; '.join(problems)} (encoder.pth stores the input size as height/width, the bins in "
+                        f"reduce_conv.0.weight, the ResNet depth in its layers). Its files come from different "
+                        f"runs, or one was replaced: copy the whole folder from one training run, or retrain it.")
 
 
 def _load_module(module: nn.Module, state: dict[str, Any], path: Path) -> None:
@@ -144,12 +210,14 @@ def load_weights_folder(folder: str | Path, p: ModelParams | None = None) -> Syn
         The model in train mode on the CPU (call ``.eval()`` / ``.to(device)`` as needed).
 
     Raises:
-        UserError: missing folder/files, unreadable files, or keys that do not match (named, per file).
+        UserError: missing folder/files, unreadable files, keys that do not match (named, per file), or a
+            folder whose own metadata contradicts its encoder (`check_consistency`).
     """
     folder = Path(folder)
     with_mono = _check_folder(folder)
     enc = _read(folder / "encoder.pth")
     params, height, width = _infer_params(folder, enc, p)
+    check_consistency(folder, params, height, width)
     model = build_model(params, height, width, with_mono=with_mono)
     _load_module(model.encoder, enc, folder / "encoder.pth")
     for name in ("depth", "pose_encoder", "pose", *(("mono_encoder", "mono_depth") if with_mono else ())):

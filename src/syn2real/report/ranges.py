@@ -68,7 +68,7 @@ def render(frame: pd.DataFrame) -> dict[str, str]:
     """Markdown (one block per condition: AbsRel / log bias per range, runs as rows) and CSV."""
     csv = io.StringIO()
     frame.to_csv(csv, index=False, float_format="%.4f")
-    lines = ["# Error by ground-truth depth range (nuScenes-like val, multi-frame, raw metric scale)", "",
+    lines = ["# Error by ground-truth depth range (nuScenes-like test, multi-frame, raw metric scale)", "",
              "Pixels pooled over the condition's images (not the per-image means of the tables). Each cell: "
              "AbsRel / log bias = mean ln(pred/gt) (> 0: too far). AbsRel weighs near pixels most, RMSE far "
              "ones; a model that moves its whole depth scale can improve one and worsen the other.", ""]

@@ -44,7 +44,7 @@ MANYDEPTH_MD4ALL = "Manydepth [manydepth]+[gasperini_morbitzer2023md4all]"
 _NU = "nuscenes"
 
 TABLES: tuple[TableSpec, ...] = (
-    TableSpec("table1", "1", "nuScenes-like val (day / night / rain)", _NU, ("day", "night", "rain"), (
+    TableSpec("table1", "1", "nuScenes-like test (day / night / rain)", _NU, ("day", "night", "rain"), (
         RowSpec("Reference: constant depth (train-set median)", _NU, "constant", "single"),
         RowSpec("Reference: untrained network, multi", _NU, "untrained", "multi"),
         RowSpec("Ours Monodepth2-style (mono teacher)", _NU, "day", "mono", "Monodepth2 [godard2019digging]"),
@@ -75,7 +75,7 @@ TABLES: tuple[TableSpec, ...] = (
               ), (
         Claim("Ours-Single (ra-full)", "Manydepth + md4all (sa-ld)", ("rain", "fog"), "adverse conditions"),
     )),
-    TableSpec("table4", "4", "Ablation, nuScenes-like val, multi-frame (night / rain)", _NU, ("night", "rain"), (
+    TableSpec("table4", "4", "Ablation, nuScenes-like test, multi-frame (night / rain)", _NU, ("night", "rain"), (
         RowSpec("SA", _NU, "sa-ld", "multi", "SA"),
         RowSpec("SA+L_feat", _NU, "sa-feat", "multi", "SA+L_feat"),
         RowSpec("SA+L_cv", _NU, "sa-cv", "multi", "SA+L_cv"),
@@ -85,7 +85,7 @@ TABLES: tuple[TableSpec, ...] = (
     ), (
         Claim("SA+L_cv+RA+CR+L_KL", "SA", ("night", "rain"), "adverse conditions"),
     )),
-    TableSpec("tableS1", "S1", "Supplement: GAN vs structure prior, nuScenes-like val, multi-frame", _NU,
+    TableSpec("tableS1", "S1", "Supplement: GAN vs structure prior, nuScenes-like test, multi-frame", _NU,
               ("day", "night", "rain"), (
                   RowSpec("GAN (ra-gan)", _NU, "ra-gan", "multi", "GAN"),
                   RowSpec("Structure Prior (ra-full)", _NU, "ra-full", "multi", "Structure Prior"),

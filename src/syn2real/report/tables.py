@@ -1,7 +1,9 @@
 """The paper's tables from our metrics files, with the published real-data rows in a separate block.
 
 Cells are AbsRel, SqRel, RMSE, delta1 (percent) per condition, raw metric-scale results. In each block the best
-value per column is bold and the second underlined. Rows whose metrics files are missing say "not run".
+value per column is bold and the second underlined. Rows whose metrics files are missing say "not run". A row
+whose model did not converge (``convergence.converged`` false in its ``train.json``, any seed) carries a dagger
+and a footnote; where that cannot be read, the footnote lists the row as "convergence unknown".
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import Mapping, Sequence
 
 import pandas as pd
 
+from syn2real.report import convergence
 from syn2real.report.published import PUBLISHED_LABEL, published_table
 from syn2real.report.specs import Claim, RowSpec, TableSpec
 
@@ -27,6 +30,11 @@ FRAMES_TEXT = {"single": "1", "multi": "2(-1,0)", "mono": "1"}
 OURS_LABELS = {"procedural": "Ours: this pipeline on the embedded procedural world (raw metric scale)",
                "real": "Ours: this pipeline on the real datasets of data.roots (raw metric scale)"}
 NOT_RUN = "not run"
+REFERENCE_PREFIX = "Reference:"  # rows that calibrate the scale of the numbers; they take no best/second mark
+DAGGER = "†"
+UNCONVERGED_NOTE = ("model did not converge by its training stage's criterion (`convergence.converged` false in "
+                    "models/<ds>/<run>[-s<seed>]/train.json, at least one seed): its numbers say little about "
+                    "the method.")
 
 Values = dict[str, dict[str, "Stat"]]  # condition -> metric -> Stat
 
@@ -44,6 +52,7 @@ class Row:
     frames: str
     source: str                 # metrics file(s) or published method
     values: Values | None       # None: not run
+    convergence: str | None = None  # convergence.CONVERGED / UNCONVERGED / UNKNOWN; None: untrained or not run
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,17 +92,27 @@ def load_our_values(paths: Sequence[Path], conditions: Sequence[str]) -> Values 
     return values
 
 
+def row_convergence(row: RowSpec, seeds: Sequence[int | None], models_dir: Path | None) -> str | None:
+    """Convergence of the row's model over the seeds it was evaluated at; None for reference predictors
+    (untrained by design) and for rows not run."""
+    if row.label.startswith(REFERENCE_PREFIX) or not seeds:
+        return None
+    return convergence.combine(convergence.run_status(models_dir, row.model_ds, row.run, s) for s in seeds)
+
+
 def our_block(spec: TableSpec, metrics_dir: Path, replicate_seeds: Sequence[int] = (),
-              data_source: str = "procedural") -> Block:
+              data_source: str = "procedural", models_dir: Path | None = None) -> Block:
     """Our rows of one table from the metrics folder: the plain-named run (train.seed) plus whichever of its
     ``-s<seed>`` replicates exist (`replicate_seeds`, params dag.replicates.seeds); `data_source` (params
-    `data.source`) names the data."""
+    `data.source`) names the data; `models_dir` holds the runs' ``train.json`` (None: convergence unknown)."""
     seed_list: list[int | None] = [None, *replicate_seeds]
     rows = []
     for r in spec.rows:
         paths = [metrics_file(metrics_dir, spec.test, r, s) for s in seed_list]
         source = ", ".join(str(p) for p in paths)
-        rows.append(Row(r.label, FRAMES_TEXT[r.frames], source, load_our_values(paths, spec.conditions)))
+        evaluated = [s for s, p in zip(seed_list, paths) if p.is_file()]
+        rows.append(Row(r.label, FRAMES_TEXT[r.frames], source, load_our_values(paths, spec.conditions),
+                        row_convergence(r, evaluated, models_dir)))
     return Block(OURS_LABELS[data_source], tuple(rows))
 
 
@@ -108,9 +127,6 @@ def published_block(spec: TableSpec) -> Block:
             values[rec["condition"]] = {m: Stat(float(rec[m])) for m in METRICS if not pd.isna(rec[m])}
         rows.append(Row(method, str(sub.iloc[0]["test_frames"]), "paper", values))
     return Block(PUBLISHED_LABEL, tuple(rows))
-
-
-REFERENCE_PREFIX = "Reference:"  # rows that calibrate the scale of the numbers; they take no best/second mark
 
 
 def rank_marks(block: Block, conditions: Sequence[str]) -> dict[tuple[str, str, str], str]:
@@ -166,6 +182,24 @@ def claim_rows(spec: TableSpec, ours: Block, published: Block) -> list[dict]:
     return out
 
 
+def convergence_notes(block: Block) -> list[str]:
+    """Markdown footnotes of one block: the dagger's meaning, and the rows whose convergence is unknown."""
+    notes = []
+    if any(r.convergence == convergence.UNCONVERGED for r in block.rows):
+        notes.append(f"{DAGGER} {UNCONVERGED_NOTE}")
+    unknown = [r.label for r in block.rows if r.convergence == convergence.UNKNOWN]
+    if unknown:
+        notes.append("Convergence unknown (no train.json, or no `convergence.converged` in it) for: "
+                     + "; ".join(unknown) + ".")
+    return notes
+
+
+def _label(row: Row, dagger: str = DAGGER, escape=lambda text: text) -> str:
+    """The row's label, escaped, with the dagger when its model did not converge."""
+    text = escape(row.label)
+    return f"{text} {dagger}" if row.convergence == convergence.UNCONVERGED else text
+
+
 def _claim_text(claim: Claim) -> str:
     return f"{claim.ours} vs {claim.baseline}, mean over {', '.join(claim.conditions)} ({claim.note})"
 
@@ -194,8 +228,10 @@ def render_markdown(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[d
         for row in block.rows:
             cells = ([NOT_RUN] + [""] * (len(cols) - 1) if row.values is None else
                      [_cell_md(row, c, m, marks) for c in spec.conditions for m in METRICS])
-            lines.append(f"| {row.label} | {row.frames} | " + " | ".join(cells) + " |")
+            lines.append(f"| {_label(row)} | {row.frames} | " + " | ".join(cells) + " |")
         lines.append("")
+        notes = convergence_notes(block)
+        lines += [*notes, ""] if notes else []
     seeds = max((st.n for b in blocks for r in b.rows for per in (r.values or {}).values() for st in per.values()),
                 default=1)
     if seeds > 1:
@@ -208,6 +244,9 @@ def render_markdown(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[d
         gains = " | ".join(_gain_text(c["gains"][m]) for m in METRICS)
         lines.append(f"| {_claim_text(c['claim'])} | {c['which']} | {gains} |")
     return "\n".join(lines) + "\n"
+
+
+_TEX_DAGGER = r"$^\dagger$"
 
 
 def _latex_escape(text: str) -> str:
@@ -240,9 +279,12 @@ def render_latex(spec: TableSpec, blocks: Sequence[Block]) -> str:
         for row in block.rows:
             cells = ([rf"\multicolumn{{{n}}}{{c}}{{{NOT_RUN}}}"] if row.values is None else
                      [_cell_tex(row, c, m, marks) for c in spec.conditions for m in METRICS])
-            lines.append(f"{_latex_escape(row.label)} & {row.frames} & " + " & ".join(cells) + r" \\")
+            lines.append(f"{_label(row, _TEX_DAGGER, _latex_escape)} & {row.frames} & " + " & ".join(cells) + r" \\")
         lines.append(r"\midrule")
     lines[-1] = r"\bottomrule"
+    if any(r.convergence == convergence.UNCONVERGED for b in blocks for r in b.rows):
+        note = _latex_escape(UNCONVERGED_NOTE).replace("<", "$<$").replace(">", "$>$")
+        lines.append(rf"\multicolumn{{{n + 2}}}{{l}}{{\footnotesize {_TEX_DAGGER} {note}}} \\")
     return "\n".join(lines + [r"\end{tabular}"]) + "\n"
 
 
@@ -252,7 +294,8 @@ def render_csv(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[dict])
     for block in blocks:
         for row in block.rows:
             rec = {"block": "ours" if block.title in OURS_LABELS.values() else "published", "method": row.label,
-                   "frames": row.frames, "source": row.source, "status": NOT_RUN if row.values is None else "ok"}
+                   "frames": row.frames, "source": row.source, "status": NOT_RUN if row.values is None else "ok",
+                   "convergence": row.convergence}
             for cond, per_metric in (row.values or {}).items():
                 for m, stat in per_metric.items():
                     rec[f"{cond}_{m}"] = stat.mean
@@ -269,9 +312,10 @@ def render_csv(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[dict])
 
 
 def build_table(spec: TableSpec, metrics_dir: Path, replicate_seeds: Sequence[int] = (),
-                source: str = "procedural") -> dict[str, str]:
-    """``{"md": ..., "tex": ..., "csv": ...}`` for one table; `source` is params `data.source`."""
-    ours, published = our_block(spec, metrics_dir, replicate_seeds, source), published_block(spec)
+                source: str = "procedural", models_dir: Path | None = None) -> dict[str, str]:
+    """``{"md": ..., "tex": ..., "csv": ...}`` for one table; `source` is params `data.source`, `models_dir`
+    the folder of the runs' ``train.json`` (None: convergence unknown)."""
+    ours, published = our_block(spec, metrics_dir, replicate_seeds, source, models_dir), published_block(spec)
     claims = claim_rows(spec, ours, published)
     blocks = (ours, published)
     return {"md": render_markdown(spec, blocks, claims), "tex": render_latex(spec, blocks),

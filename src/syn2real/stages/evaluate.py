@@ -1,7 +1,9 @@
 """`syn2real evaluate`: metrics per condition for one weights folder on one test split.
 
 Writes the metrics JSON of docs/contracts.md, the per-image TSV beside it (same stem, `.tsv`) and a few
-input / GT / prediction samples for the qualitative figure (same stem, `.samples.npz`).
+input / GT / prediction samples for the qualitative figure (same stem, `.samples.npz`). The three are one
+result: they are written to temps and renamed into place together (the JSON last), so a failure (a full
+disk) leaves the previous three, never a new `.tsv` beside an old `.json`.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from syn2real.config import load_params
 from syn2real.errors import DataError, UserError
 from syn2real.evaluation.aggregate import aggregate_rows, condition_groups, format_table
 from syn2real.evaluation.inference import FRAMES, EvalProtocol, run_evaluation
-from syn2real.io import atomic_path, write_json, write_text
+from syn2real.io import atomic_files, json_text
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -84,16 +86,25 @@ def rows_to_tsv(rows: list[dict], index_rows: pd.DataFrame) -> str:
     return buf.getvalue()
 
 
-def save_samples(path: Path, samples: list[dict]) -> None:
-    """The kept samples as one .npz: index, condition, image (n,H,W,3) uint8, gt (n,Hgt,Wgt), pred (n,H,W)."""
+def write_samples(path: Path, samples: list[dict]) -> None:
+    """The kept samples as one .npz at `path` (not atomic: give it a temp path): index, condition,
+    image (n,H,W,3) uint8, gt (n,Hgt,Wgt), pred (n,H,W)."""
     samples = sorted(samples, key=lambda s: s["index"])
     arrays = {"index": np.array([s["index"] for s in samples], dtype=np.int64),
               "condition": np.array([s["condition"] for s in samples], dtype=str)}
     for key in ("image", "gt", "pred"):
         arrays[key] = np.stack([s[key] for s in samples]) if samples else np.zeros((0, 1, 1))
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+def write_outputs(out: Path, metrics: dict, tsv: str, samples: list[dict]) -> None:
+    """The metrics JSON, its `.tsv` and `.samples.npz` as one set: all replaced together or none (the JSON,
+    the DVC metric that marks the run as done, renamed last)."""
+    with atomic_files(out.with_suffix(".tsv"), out.with_suffix(".samples.npz"), out) as (tsv_tmp, npz_tmp, js_tmp):
+        tsv_tmp.write_text(tsv)
+        write_samples(npz_tmp, samples)
+        js_tmp.write_text(json_text(metrics))
 
 
 # Images per md4all condition group in the paper's test sets (nuScenes val: 6019 images, 120 night-rain in both).
@@ -212,9 +223,7 @@ def main(argv: list[str]) -> int:
     rows, groups = md4all_groups(rows, index_rows, args.test, args.split)
     metrics = aggregate_rows(rows, groups)
     out = Path(args.out)
-    write_text(out.with_suffix(".tsv"), rows_to_tsv(rows, index_rows))
-    save_samples(out.with_suffix(".samples.npz"), samples)
-    write_json(out, metrics)  # last: the JSON is the DVC metric that marks the run as done
+    write_outputs(out, metrics, rows_to_tsv(rows, index_rows), samples)
     print(format_table(metrics, f"{args.weights or args.baseline} on {args.test}/{args.split} ({args.frames}-frame, "
                                 f"{protocol.name} protocol)"))
     return 0

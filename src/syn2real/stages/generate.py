@@ -37,13 +37,26 @@ def _procedural(out: Path, dataset: str, world) -> None:
         raise UserError(f"params key 'world.presets.{dataset}.conditions' = {preset.conditions!r} is invalid; "
                         f"use non-negative shares (not all zero) of {list(CONDITIONS)}.")
     with atomic_path(out, directory=True) as tmp:
-        stats = write_preset(tmp, dataset, preset, world)
+        try:
+            stats = write_preset(tmp, dataset, preset, world)
+        except BaseException:
+            _close_progress_bars()
+            raise
         write_json(tmp / "SOURCE.json", {"source": "procedural", "preset": dataset, "seed": world.seed,
                                          "style": preset.style})
     n = stats["frames"] + stats["oracle_frames"]
     print(f"generate {dataset}: {stats['frames']} frames + {stats['oracle_frames']} oracle frames in "
           f"{stats['seconds']:.1f} s ({n / stats['seconds']:.1f} frames/s); scenes per condition "
           f"{stats['conditions']} -> {out}")
+
+
+def _close_progress_bars() -> None:
+    """End the render's progress bar line, so the error message (a full disk, say) starts a line of its own
+    instead of being glued to the bar, which the exception would keep open until the process exits."""
+    from tqdm import tqdm
+
+    for bar in list(getattr(tqdm, "_instances", ())):
+        bar.close()
 
 
 def main(argv: list[str]) -> int:

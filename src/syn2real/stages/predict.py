@@ -33,19 +33,34 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--mono", action="store_true", help="use the single-frame (mono teacher) network")
     ap.add_argument("--out-dir", required=True)
     ap.add_argument("--hfov-deg", type=float, default=70.0,
-                    help="horizontal field of view of your camera (square pixels, centred principal point)")
+                    help="horizontal field of view of your camera in degrees, 0 < hfov < 180 (square pixels, "
+                         "centred principal point)")
     ap.add_argument("--params", default="params.yaml", help="params file (model section, network size)")
     ap.add_argument("--device", default=None, help="torch device (default: cuda if present, else cpu)")
     return ap.parse_args(argv)
 
 
 def read_image(path: str | Path) -> np.ndarray:
-    """RGB uint8 (H, W, 3); an unreadable or missing file raises UserError naming it."""
+    """RGB uint8 (H, W, 3); an unreadable, missing or truncated file raises UserError naming it."""
+    from syn2real.data.dataset import truncation
+
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise UserError(f"cannot read image '{path}': the file is missing, not an image or corrupt; pass a "
                         f"PNG/JPEG file that opens in an image viewer.")
+    cut = truncation(Path(path))
+    if cut:
+        raise UserError(f"cannot read image '{path}': {cut}; copy the complete file again and rerun.")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def check_hfov(hfov_deg: float) -> float:
+    """`--hfov-deg` as a pinhole camera's horizontal field of view: finite, strictly between 0 and 180."""
+    if not math.isfinite(hfov_deg) or not 0 < hfov_deg < 180:
+        raise UserError(f"--hfov-deg {hfov_deg:g} is not a horizontal field of view a pinhole camera can have: "
+                        f"give a finite angle in degrees strictly between 0 and 180 (a dashcam or phone "
+                        f"camera has about 60-90; the default is 70).")
+    return hfov_deg
 
 
 def intrinsics(height: int, width: int, hfov_deg: float) -> torch.Tensor:
@@ -64,7 +79,7 @@ def make_batch(image: np.ndarray, prev: np.ndarray | None, size: tuple[int, int]
         img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
         return torch.from_numpy(img).permute(2, 0, 1).float().div(255)[None]
 
-    K = intrinsics(h, w, hfov_deg)
+    K = intrinsics(h, w, check_hfov(hfov_deg))
     batch = {("color", 0, 0): tensor(image), ("K", 0): K[None], ("inv_K", 0): torch.linalg.inv(K)[None]}
     if prev is not None:
         batch[("color", -1, 0)] = tensor(prev)
@@ -84,16 +99,18 @@ def predict_file(model, image: np.ndarray, prev: np.ndarray | None, size: tuple[
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
     from syn2real.config import load_params
-    from syn2real.evaluation.loading import load_model, network_size
+    from syn2real.evaluation.loading import load_model, network_size, resolve_device
     from syn2real.report.figures import colorize_depth
 
+    check_hfov(args.hfov_deg)
+    device = resolve_device(args.device, "--device") if args.device else default_device(DistInfo())
     image = read_image(args.image)
     prev = read_image(args.prev) if args.prev else None
     if prev is not None and prev.shape != image.shape:
         raise UserError(f"'{args.prev}' is {prev.shape[1]}x{prev.shape[0]} but '{args.image}' is "
                         f"{image.shape[1]}x{image.shape[0]}; both frames must come from the same camera.")
     params = load_params(args.params)
-    model = load_model(args.weights, params, (torch.device(args.device) if args.device else default_device(DistInfo())))
+    model = load_model(args.weights, params, device)
     depth = predict_file(model, image, prev, network_size(model, params), args.hfov_deg, args.mono)
     out, stem = Path(args.out_dir), Path(args.image).stem
     buf = io.BytesIO()

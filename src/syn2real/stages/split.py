@@ -108,5 +108,5 @@ def main(argv: list[str]) -> int:
                                  "gt_scale": GT_SCALE, "counts": table, "raw_sha256": raw_digest(args.raw)})
     groups = "md4all condition group (overlapping)" if "condition_fine" in index["train"].columns else "condition"
     print(f"{args.dataset}: samples per split x {groups} -> {args.out}")
-    print(counts_table(table))
+    print(counts_table(table, totals={split: len(df) for split, df in index.items()}))
     return 0

@@ -1,9 +1,11 @@
 """`syn2real tables`: the paper's Tables 1-4 and S1 from our metrics, with the published numbers beside them.
 
 Reads ``<metrics>/<test>/<model_ds>-<run>-<frames>[-s<seed>].json`` (missing files give "not run" rows), the
-per-image ``.tsv`` beside them for ``significance.md`` (is each claimed difference more than image noise?) and,
-with ``--figures``, the ``nuscenes-{day,sa-ld,ra-full}-multi.samples.npz`` files of the nuScenes-like val set
-for the qualitative figure.
+per-image ``.tsv`` beside them for ``significance.md`` (is each claimed difference more than image noise?) and
+``claims.md`` (a verdict for every claim, over seeds x images), with ``--models`` each run's
+``<models>/<model_ds>/<run>[-s<seed>]/train.json`` (did it converge? without it: "unknown") and, with
+``--figures``, the ``nuscenes-{day,sa-ld,ra-full}-multi.samples.npz`` files of the nuScenes-like val set for the
+qualitative figure.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from syn2real.config import load_params
 from syn2real.io import atomic_path
 from syn2real.errors import DataError
 from syn2real.evaluation.aggregate import condition_groups
-from syn2real.report import ranges
+from syn2real.report import calibration, claims, ranges
 from syn2real.report.figures import FIGURE_RUNS, qualitative_figure
 from syn2real.report.significance import render, significance_frame
 from syn2real.report.specs import TABLES
@@ -26,9 +28,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="syn2real tables", description=__doc__)
     ap.add_argument("--metrics", required=True, help="metrics folder (reports/metrics)")
     ap.add_argument("--out", required=True, help="tables folder (reports/tables)")
+    ap.add_argument("--models", default=None,
+                    help="models folder (models); each run's train.json says whether it converged")
     ap.add_argument("--figures", default=None, help="figures folder; writes qualitative.png there")
     ap.add_argument("--figure-test", default="nuscenes", help="test set of the qualitative figure")
     ap.add_argument("--figure-frames", default="multi", choices=("single", "multi", "mono"))
+    ap.add_argument("--calibration", action="store_true",
+                    help="also write calibration.md / .csv into --out: the world's calibration targets (params "
+                         "`calibration`) against the metrics (syn2real.report.calibration)")
     ap.add_argument("--params", default="params.yaml")
     return ap.parse_args(argv)
 
@@ -43,15 +50,18 @@ def condition_groups_for(source: str):
 
 
 def write_tables(metrics_dir: Path, out_dir: Path, replicate_seeds: tuple[int, ...], source: str,
-                 resamples: int) -> list[Path]:
-    """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv) and the
-    error by depth range (depth_ranges.md / .csv), as one atomic folder (it replaces `out_dir`); returns the
-    paths."""
+                 resamples: int, models_dir: Path | None = None, train_seed: int = 0) -> list[Path]:
+    """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv), the
+    verdict for every claim (claims.md / .csv) and the error by depth range (depth_ranges.md / .csv), as one
+    atomic folder (it replaces `out_dir`); returns the paths. `models_dir` holds the runs' train.json (None:
+    convergence unknown); `train_seed` (params train.seed) names the plain-named runs' seed."""
     files = {f"{spec.name}.{ext}": text for spec in TABLES
-             for ext, text in build_table(spec, metrics_dir, replicate_seeds, source).items()}
+             for ext, text in build_table(spec, metrics_dir, replicate_seeds, source, models_dir).items()}
     groups = condition_groups_for(source)
     frame = significance_frame(metrics_dir, groups, resamples)
     files.update({f"significance.{ext}": text for ext, text in render(frame, resamples).items()})
+    verdicts = claims.claims_frame(metrics_dir, groups, replicate_seeds, resamples, models_dir, train_seed)
+    files.update({f"claims.{ext}": text for ext, text in claims.render(verdicts, resamples).items()})
     by_range = ranges.render(ranges.range_frame(metrics_dir, groups))
     files.update({f"depth_ranges.{ext}": text for ext, text in by_range.items()})
     with atomic_path(out_dir, directory=True) as tmp:
@@ -69,9 +79,14 @@ def main(argv: list[str]) -> int:
     args = parse_args(argv)
     params = load_params(args.params)
     metrics_dir, out_dir = Path(args.metrics), Path(args.out)
+    models_dir = Path(args.models) if args.models else None
     for path in write_tables(metrics_dir, out_dir, params["dag"].replicates.seeds, params["data"].source,
-                             params["tables"].bootstrap_resamples):
+                             params["tables"].bootstrap_resamples, models_dir, params["train"].seed):
         print(f"wrote {path}")
+    if args.calibration:
+        rows = calibration.calibration_rows(params, metrics_dir)
+        for path in calibration.write_calibration(rows, out_dir / "calibration.md"):
+            print(f"wrote {path} ({calibration.summary(rows)})")
     if args.figures:
         out = Path(args.figures) / "qualitative.png"
         files = figure_inputs(metrics_dir, args.figure_test, args.figure_frames)

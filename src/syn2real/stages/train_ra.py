@@ -44,6 +44,7 @@ def main(argv: list[str]) -> int:
     config["cv_edge_mask"] = params["train_sa"].cv_edge_mask
     fit(objective, dataset, params["train"], epochs=p.epochs, lr=params["train"].lr, out_dir=args.out,
         state_dir=setup.state_dir(args), config=config, progress=not args.no_progress,
-        summary={"stage": "train_ra", "variant": args.variant, "samples": len(dataset)})
+        summary={"stage": "train_ra", "variant": args.variant, "samples": len(dataset)},
+        criterion=p.convergence)
     setup.publish_curves(args)
     return 0

@@ -36,6 +36,7 @@ def main(argv: list[str]) -> int:
               "weights": p.variants[args.variant].__dict__, **setup.sections(params, "model", "data")}
     fit(objective, dataset, params["train"], epochs=p.epochs, lr=params["train"].lr, out_dir=args.out,
         state_dir=setup.state_dir(args), config=config, progress=not args.no_progress,
-        summary={"stage": "train_sa", "variant": args.variant, "samples": len(dataset)})
+        summary={"stage": "train_sa", "variant": args.variant, "samples": len(dataset)},
+        criterion=p.convergence)
     setup.publish_curves(args)
     return 0

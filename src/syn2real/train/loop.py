@@ -6,6 +6,10 @@ processes, a tqdm bar, a per-term `curves.tsv` and a `train.json` summary, and r
 `train.checkpoint_every` steps, every epoch and on SIGTERM. `train.json` holds no wall-clock times (they go to
 stderr and stage_times.tsv): a rerun writes the same bytes, so a forced rerun does not restale what follows.
 
+Convergence (`train/convergence.py`): besides the curves (interval means every `log_every` steps) the loop keeps
+the total loss of every step and, when the stage gives a `Validation`, a val metric measured between epochs;
+both live in the resume state, and train.json's `convergence` block judges them.
+
 Bit-exact resume rests on three rules: the data order is a pure function of (seed, epoch) (a seeded
 DistributedSampler; done steps are skipped), every sample's augmentation randomness is seeded from
 (seed, epoch, index), and every step's own randomness from (seed, epoch, step). Nothing depends on how many
@@ -31,10 +35,13 @@ from tqdm import tqdm
 from syn2real.config import TrainParams
 from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
-from syn2real.train import checkpoint, distributed
+from syn2real.train import checkpoint, convergence, distributed
+from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
 DTYPES = {"fp32": torch.float32, "bf16": torch.bfloat16, "fp16": torch.float16}
+# Part of the resume key: a state written by a loop that kept other records is never resumed.
+STATE_VERSION = 2
 
 
 class TrainingInterrupted(UserError):
@@ -49,6 +56,7 @@ class FitResult:
     wall_s: float
     samples_per_s: float
     resumed_from_step: int
+    converged: bool | None = None  # None: no convergence criterion was given (main rank only)
 
 
 def seed_everything(seed: int) -> None:
@@ -174,13 +182,15 @@ class _Run:
     curves: list[dict[str, float]] = dataclasses.field(default_factory=list)
     pending: dict[str, list[float]] = dataclasses.field(default_factory=dict)
     last: dict[str, float] = dataclasses.field(default_factory=dict)
+    losses: list[float] = dataclasses.field(default_factory=list)  # total loss of every step (rank mean)
+    val: list[dict[str, float]] = dataclasses.field(default_factory=list)  # val curve rows (main rank)
 
     def state(self) -> dict[str, Any]:
         return {"key": self.key, "epoch": self.epoch, "step_in_epoch": self.step_in_epoch,
                 "global_step": self.global_step, "objective": self.objective.state_dict(),
                 "optimizer": self.optimizer.state_dict(), "scheduler": self.scheduler.state_dict(),
                 "scaler": self.scaler.state_dict(), "rng": checkpoint.rng_state(), "curves": self.curves,
-                "pending": self.pending, "last": self.last}
+                "pending": self.pending, "last": self.last, "losses": self.losses, "val": self.val}
 
     def restore(self, state: dict[str, Any]) -> None:
         self.objective.load_state_dict(state["objective"])
@@ -188,7 +198,7 @@ class _Run:
         self.scheduler.load_state_dict(state["scheduler"])
         self.scaler.load_state_dict(state["scaler"])
         checkpoint.set_rng_state(state["rng"])
-        for name in ("epoch", "step_in_epoch", "global_step", "curves", "pending", "last"):
+        for name in ("epoch", "step_in_epoch", "global_step", "curves", "pending", "last", "losses", "val"):
             setattr(self, name, state[name])
 
 
@@ -217,18 +227,22 @@ def _train_step(run: _Run, batch: Any, params: TrainParams, info: DistInfo, stat
 
 
 def _log(run: _Run, terms: dict[str, torch.Tensor], params: TrainParams, info: DistInfo, end: bool) -> None:
-    """Accumulate terms; every log_every steps (and at epoch end) append one mean row to the curves."""
+    """Accumulate terms; every log_every steps (and at epoch end) append one mean row to the curves and each
+    of those steps' total loss to `run.losses` (both averaged over ranks, in one all-reduce)."""
     for k, v in terms.items():
         run.pending.setdefault(k, []).append(float(v))
     if run.global_step % params.log_every and not end or not run.pending:
         return
     names = list(run.pending)
-    means = torch.tensor([sum(run.pending[n]) / len(run.pending[n]) for n in names], dtype=torch.float64)
-    means = distributed.all_reduce_mean(means.to(run.objective.device), info).cpu()
+    flat = [sum(run.pending[n]) / len(run.pending[n]) for n in names] + run.pending["loss"]
+    values = torch.tensor(flat, dtype=torch.float64)
+    values = distributed.all_reduce_mean(values.to(run.objective.device), info).cpu()
+    means = values[:len(names)]
     row = {"step": run.global_step, "epoch": run.epoch + 1, "lr": run.optimizer.param_groups[0]["lr"]}
     row.update({n: float(m) for n, m in zip(names, means)})
     run.curves.append(row)
     run.last = {n: float(m) for n, m in zip(names, means)}
+    run.losses.extend(values[len(names):].tolist())
     run.pending = {}
 
 
@@ -272,7 +286,28 @@ def _run_key(params: TrainParams, epochs: int, lr: float, config: Any) -> str:
     train = {k: v for k, v in dataclasses.asdict(params).items()
              if k not in ("devices", "num_workers", "log_every", "checkpoint_every", "compile",
                            "compile_losses")}
-    return checkpoint.config_key({"train": train, "epochs": epochs, "lr": lr, "config": config})
+    return checkpoint.config_key({"train": train, "epochs": epochs, "lr": lr, "config": config,
+                                  "state_version": STATE_VERSION})
+
+
+def _validate(run: _Run, validation: Validation | None, epochs: int, info: DistInfo) -> None:
+    """After epoch `run.epoch` (1-based, just finished): measure the val metric when it is due (main rank).
+
+    The measurement draws no training randomness: every generator is restored afterwards, so a run with a
+    validation trains exactly as one without.
+    """
+    if (validation is None or validation.measure is None or not info.main
+            or run.epoch not in convergence.validation_epochs(epochs, validation.every)):
+        return
+    rng = checkpoint.rng_state()
+    value = validation.measure()
+    checkpoint.set_rng_state(rng)
+    if value is None or not math.isfinite(value):
+        print(f"{validation.label} after epoch {run.epoch}: no image scored", file=sys.stderr)
+        return
+    value = float(value)
+    run.val.append({"epoch": run.epoch, "step": run.global_step, validation.metric: value})
+    print(f"{validation.label} after epoch {run.epoch}: {value:.4f}", file=sys.stderr)
 
 
 def _epoch(run: _Run, dataset: Dataset, params: TrainParams, info: DistInfo, state_dir: Path,
@@ -304,7 +339,8 @@ def _epoch(run: _Run, dataset: Dataset, params: TrainParams, info: DistInfo, sta
 
 def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
         out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
-        summary: dict[str, Any] | None = None) -> FitResult:
+        summary: dict[str, Any] | None = None, criterion: Any = None,
+        validation: Validation | None = None) -> FitResult:
     """Train `objective` on `dataset` and write the weights folder `out_dir` atomically.
 
     Args:
@@ -317,6 +353,9 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
         config: JSON-able description of everything else that matters (stage params, inputs); it keys
             the resume state, so a changed config starts fresh.
         summary: extra fields for `train.json`.
+        criterion: the stage's `convergence` params (`window`, `loss_tol`); None writes no `convergence`
+            block. See `train/convergence.py`.
+        validation: a held-out metric measured after the epochs it names (the day model's val AbsRel).
     """
     info = distributed.current()
     set_deterministic()
@@ -340,12 +379,18 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
                            f"epoch {run.epoch + 1}/{epochs}", progress)
             run.scheduler.step()
             run.epoch, run.step_in_epoch = run.epoch + 1, 0
+            _validate(run, validation, epochs, info)
             if info.main:
                 checkpoint.save_state(state_dir, run.state())
     wall = time.perf_counter() - t0
     result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
     if info.main:
-        _export(objective, run, result, Path(out_dir), params, summary or {}, config)
+        checks = _judge(run, criterion, validation)
+        result.converged = None if checks is None else all(c.passed for c in checks)
+        _export(objective, run, result, Path(out_dir), params,
+                {**(summary or {}), **_convergence_fields(checks, validation, run)}, config, validation)
+        if checks is not None:
+            print(convergence.verdict_line(checks), file=sys.stderr)
         print(f"{result.steps} steps ({seen} samples) in {wall:.1f} s: {result.samples_per_s:.2f} samples/s",
               file=sys.stderr)
     distributed.barrier(info)
@@ -369,11 +414,29 @@ def _fmt(v: float) -> str:
     return str(v) if isinstance(v, int) else f"{v:.6g}"
 
 
+def _judge(run: _Run, criterion: Any, validation: Validation | None) -> list[convergence.Check] | None:
+    """The convergence checks of a finished run (None without a criterion)."""
+    if criterion is None:
+        return None
+    return convergence.judge(run.losses, criterion.window, criterion.loss_tol, validation, run.val)
+
+
+def _convergence_fields(checks: list[convergence.Check] | None, validation: Validation | None,
+                        run: _Run) -> dict[str, Any]:
+    """train.json's `convergence` block (empty without a criterion)."""
+    if checks is None:
+        return {}
+    measured = validation is not None and validation.measure is not None
+    return {"convergence": convergence.summary(checks, run.val if measured else None)}
+
+
 def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params: TrainParams,
-            summary: dict[str, Any], config: Any) -> None:
+            summary: dict[str, Any], config: Any, validation: Validation | None = None) -> None:
     with atomic_path(out_dir, directory=True) as tmp:
         objective.export(tmp)
         write_text(tmp / "curves.tsv", curves_tsv(run.curves))
+        if validation is not None and validation.measure is not None:
+            write_text(tmp / "val.tsv", convergence.val_tsv(run.val, validation.metric))
         write_json(tmp / "train.json", {
             "steps": result.steps, "epochs": result.epochs, "final": result.final,
             "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,

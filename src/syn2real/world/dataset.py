@@ -10,8 +10,10 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from syn2real.world.conditions import CONDITIONS
-from syn2real.world.generator import Frame, iter_frames, oracle_picks, plan_scenes, render_plan_frame
+from syn2real.config import merge_physics
+from syn2real.world.conditions import CONDITIONS, physics_table
+from syn2real.world.generator import (Frame, iter_frames, oracle_picks, plan_oracle_scenes, plan_scenes,
+                                      render_plan_frame)
 from syn2real.world.textures import NoiseBank
 
 COLUMNS = ["scene", "frame", "condition", "time_s", "image", "depth", "lidar", "fx", "fy", "cx", "cy",
@@ -58,14 +60,18 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 def write_preset(out: Path, name: str, preset, world, progress: bool = True) -> dict:
     """Render every frame of preset `name` plus its paired oracle into folder `out` (which must exist).
 
+    The conditions' physics are `world.physics` with the preset's partial `physics` override merged over it.
+
     Returns:
         {"frames": n, "oracle_frames": m, "seconds": s, "fps": n / s, "conditions": {condition: scenes}}.
     """
     start = time.perf_counter()
     noise = NoiseBank(world.seed)
-    plans = plan_scenes(name, preset, world.seed, world.fps, noise)
+    physics = physics_table(merge_physics(world.physics, preset.physics, f"world.presets.{name}.physics"))
+    plans = plan_scenes(name, preset, world.seed, world.fps, noise, physics)
     total = preset.scenes * preset.frames_per_scene
-    picks = oracle_picks(plans, world.oracle_frames)
+    oracle_plans = plan_oracle_scenes(name, preset, world.seed, world.fps, noise, world.oracle_frames, physics)
+    picks = oracle_picks(oracle_plans, world.oracle_frames)
     bar = tqdm(total=total + len(picks) * len(CONDITIONS), desc=f"generate {name}", unit="frame",
                disable=not progress, mininterval=1.0)
     rows = []
@@ -80,8 +86,11 @@ def write_preset(out: Path, name: str, preset, world, progress: bool = True) -> 
     oracle = []
     for s, i in picks:
         for cond in CONDITIONS:
-            f = render_plan_frame(plans[s], i, cond, world.seed, name, preset.lidar_beams)
-            image, depth, lidar = _paths(f)
+            f = render_plan_frame(oracle_plans[s], i, cond, world.seed, name, preset.lidar_beams)
+            image, depth, lidar = (f"oracle/{p}" for p in _paths(f))
+            if cond == CONDITIONS[0]:  # depth and LiDAR are the same under every condition
+                _write_png(out / depth, encode_depth(f.depth))
+                _write_png(out / lidar, encode_depth(f.lidar))
             _write_png(out / "oracle" / cond / f"{f.scene}/{f.frame:04d}.png", f.rgb)
             oracle.append(_row(f, f"oracle/{cond}/{f.scene}/{f.frame:04d}.png", depth, lidar))
             bar.update()

@@ -14,7 +14,7 @@ import numpy as np
 
 from syn2real.world import layout as L
 from syn2real.world.camera import Camera, Trajectory, ego_trajectory, intrinsics, rotation
-from syn2real.world.conditions import CONDITIONS, Light, scene_light
+from syn2real.world.conditions import CONDITIONS, Light, Physics, scene_light
 from syn2real.world.materials import MaterialContext, lane_lines
 from syn2real.world.render import FrameInput, render_frame
 from syn2real.world.styles import STYLES, lane_centres
@@ -45,7 +45,8 @@ def assign_conditions(shares: Mapping[str, float], scenes: int, rng: np.random.G
 
 @dataclasses.dataclass(frozen=True)
 class ScenePlan:
-    """One driving sequence: name, condition, scene geometry, lighting, materials, trajectory, intrinsics."""
+    """One driving sequence: name, condition, scene geometry, lighting, materials, trajectory, intrinsics, and
+    the physics of every condition it can be rendered under (its own, and the others for the oracle)."""
 
     name: str
     condition: str
@@ -57,17 +58,21 @@ class ScenePlan:
     height: int
     width: int
     fps: float
+    physics: Mapping[str, Physics]
 
 
-def plan_scenes(preset_name: str, preset, world_seed: int, fps: float, noise: NoiseBank) -> list[ScenePlan]:
+def plan_scenes(preset_name: str, preset, world_seed: int, fps: float, noise: NoiseBank,
+                physics: Mapping[str, Physics]) -> list[ScenePlan]:
     """Every scene of a preset (geometry and trajectory only; nothing is rendered)."""
     conds = assign_conditions(preset.conditions, preset.scenes,
                               np.random.default_rng(seed_of(world_seed, preset_name, "conditions")))
-    return [plan_scene(preset_name, preset, world_seed, fps, noise, i, c) for i, c in enumerate(conds)]
+    return [plan_scene(preset_name, preset, world_seed, fps, noise, i, c, physics) for i, c in enumerate(conds)]
 
 
 def plan_scene(preset_name: str, preset, world_seed: int, fps: float, noise: NoiseBank, index: int,
-               condition: str) -> ScenePlan:
+               condition: str, physics: Mapping[str, Physics]) -> ScenePlan:
+    """One scene; `physics` ({condition: Physics}, see `conditions.physics_table`) only rides along for
+    rendering: the geometry, trajectory and scene lighting drawn here do not depend on it."""
     style = STYLES[preset.style]
     rng = np.random.default_rng(seed_of(world_seed, preset_name, "scene", index))
     lanes = lane_centres(style, +1)
@@ -83,7 +88,7 @@ def plan_scene(preset_name: str, preset, world_seed: int, fps: float, noise: Noi
                            scene.lamp_color)
     K = intrinsics(preset.height, preset.width, preset.hfov_deg)
     return ScenePlan(f"{preset_name}-{index:04d}", condition, scene, light, mats, traj, K, preset.height,
-                     preset.width, fps)
+                     preset.width, fps, physics)
 
 
 def frame_camera(plan: ScenePlan, i: int) -> Camera:
@@ -144,7 +149,7 @@ def render_plan_frame(plan: ScenePlan, i: int, condition: str, world_seed: int, 
                       beams: int) -> Frame:
     cam = frame_camera(plan, i)
     rng = np.random.default_rng(seed_of(world_seed, preset_name, plan.name, i, condition))
-    rgb, depth = render_frame(cam, frame_input(plan, i), condition, rng)
+    rgb, depth = render_frame(cam, frame_input(plan, i), plan.physics[condition], rng)
     lidar = lidar_from_depth(depth, plan.K, beams, np.random.default_rng(seed_of(world_seed, preset_name,
                                                                                  plan.name, i, "lidar")))
     return Frame(plan.name, i, condition, i / plan.fps, rgb, depth, lidar, plan.K, cam.T_wc)
@@ -156,11 +161,31 @@ def iter_frames(plans: list[ScenePlan], world_seed: int, preset_name: str, beams
             yield render_plan_frame(plan, i, plan.condition, world_seed, preset_name, beams)
 
 
+ORACLE_FRAMES_PER_SCENE = 12
+
+
+def plan_oracle_scenes(preset_name: str, preset, world_seed: int, fps: float, noise: NoiseBank,
+                       count: int, physics: Mapping[str, Physics]) -> list[ScenePlan]:
+    """Scenes rendered only for the paired oracle, `ORACLE_FRAMES_PER_SCENE` oracle frames each.
+
+    Their indices follow the preset's own scenes, so they share its style and camera but belong to no split:
+    no model trains on them (not even on their Φ_aug versions, which the SA model would otherwise have seen
+    for a train scene) and no table scores them. The preset's own scenes are unchanged by their number.
+    """
+    scenes = -(-count // ORACLE_FRAMES_PER_SCENE) if count > 0 else 0
+    return [plan_scene(preset_name, preset, world_seed, fps, noise, preset.scenes + k, "day", physics)
+            for k in range(scenes)]
+
+
 def oracle_picks(plans: list[ScenePlan], count: int) -> list[tuple[int, int]]:
-    """(scene index, frame) pairs for the paired oracle: spread over scenes, mid-sequence frames."""
+    """(scene index, frame) pairs for the paired oracle: `count` frames spread evenly over the scenes and,
+    within a scene, evenly over its trajectory."""
+    if not plans or count <= 0:
+        return []
+    per_scene = -(-count // len(plans))
     picks = []
     for k in range(count):
-        s = (k * max(len(plans) // max(count, 1), 1)) % len(plans)
+        s, j = k % len(plans), k // len(plans)
         n = len(plans[s].traj.s)
-        picks.append((s, (n // 2 + k) % n))
+        picks.append((s, int((j + 0.5) * n / per_scene) % n))
     return list(dict.fromkeys(picks))

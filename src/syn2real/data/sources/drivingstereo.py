@@ -63,9 +63,11 @@ def weather_rows(root: Path, weather: str) -> list[dict]:
         image = f"{weather}/{IMAGE_DIR}/{name}"
         if not (root / image).exists() and (root / image).with_suffix(".jpg").exists():
             image = str(Path(image).with_suffix(".jpg"))
-        rc.require(root / image, "DrivingStereo image", "check the split list against the image folder.")
+        rc.require(root / image, "DrivingStereo image", f"{rc.restore_fix('drivingstereo', root)}; or, if "
+                   f"the split list '{root / 'splits' / (weather + '.txt')}' names a frame the set lacks, fix it.")
         depth = rc.require(root / weather / DEPTH_DIR / Path(name).with_suffix(".png").name,
-                           "DrivingStereo depth map", "unpack the full-size depth maps of the weather set.")
+                           "DrivingStereo depth map", f"{rc.restore_fix('drivingstereo', root)} (the full-size "
+                           f"depth maps of the weather set).")
         sequence = name[:19]
         calib[sequence] = calib.get(sequence) or read_intrinsics(root, sequence)
         fx, fy, cx, cy = calib[sequence]

@@ -17,6 +17,9 @@
 - GT (val/test): the LIDAR_TOP keyframe sweep projected with `NuScenesExplorer.map_pointcloud_to_image`
   (min_dist 1 m), pixels int-truncated, last write wins (md4all `generate_image_from_points`), kept at the
   image resolution (900x1600) and written to `<gt_dir>/<camera file>.png`.
+- Split time checks what the index refers to: every CAM_FRONT keyframe and sweep image of a kept row exists,
+  every GT keyframe's `.pcd.bin` holds whole 20-byte point records, and its projection has at least one
+  point; a failure names the file and says to restore it from the nuScenes download.
 """
 
 from __future__ import annotations
@@ -155,17 +158,41 @@ def points_to_depth_map(points: np.ndarray, depths: np.ndarray, height: int, wid
     return depth_map
 
 
+POINT_RECORD_BYTES = 5 * 4  # LIDAR_TOP .pcd.bin: x, y, z, intensity, ring index as float32
+
+
+def _restore(nusc: Any) -> str:
+    return rc.restore_fix("nuscenes", nusc.dataroot)
+
+
+def check_lidar_file(nusc: Any, lidar: dict) -> Path:
+    """The keyframe's `.pcd.bin`, checked: it exists and holds whole 20-byte point records.
+
+    The devkit reads the file with `np.fromfile(...).reshape(-1, 5)`, which silently drops a cut-off tail
+    (a file cut to 1003 bytes gives 50 of its points) and turns an empty file into an empty cloud.
+    """
+    path = rc.require_real(Path(nusc.dataroot) / lidar["filename"], "nuScenes LIDAR_TOP file", "nuscenes",
+                           nusc.dataroot)
+    rc.check_record_file(path, POINT_RECORD_BYTES, "nuScenes LIDAR_TOP file", _restore(nusc))
+    return path
+
+
 def lidar_depth(nusc: Any, sample: dict) -> np.ndarray:
     """Projected LIDAR_TOP keyframe sweep of a sample in its CAM_FRONT image: float32 (H, W) metres."""
     cam = nusc.get("sample_data", sample["data"][CAMERA])
     lidar = nusc.get("sample_data", sample["data"][LIDAR])
-    for sd in (cam, lidar):
-        rc.require(Path(nusc.dataroot) / sd["filename"], f"nuScenes {sd['channel']} file",
-                   "unpack the nuScenes samples/ blobs into the data root.")
+    rc.require_real(Path(nusc.dataroot) / cam["filename"], "nuScenes CAM_FRONT file", "nuscenes", nusc.dataroot)
+    path = check_lidar_file(nusc, lidar)
     points, depths, image = nusc.explorer.map_pointcloud_to_image(lidar["token"], cam["token"],
                                                                   min_dist=MIN_DIST)
     width, height = image.size
-    return points_to_depth_map(points, depths, height, width)
+    depth_map = points_to_depth_map(points, depths, height, width)
+    if not depth_map.any():
+        raise DataError(f"nuScenes keyframe {sample['token']} (CAM_FRONT '{Path(nusc.dataroot) / cam['filename']}') "
+                        f"projects no LIDAR_TOP point of '{path}' into its image (none lies in the image at "
+                        f">= {MIN_DIST:g} m), so it would be evaluated on an empty ground-truth map; the point "
+                        f"cloud (or the calibration tables) is damaged: {_restore(nusc)}.")
+    return depth_map
 
 
 def _speeds(centre: dict, others: list[tuple[dict, np.ndarray]]) -> float:
@@ -189,7 +216,20 @@ def sample_row(nusc: Any, sample: dict, frame: int, scene: str, fine: str, prefi
         "T_prev": format_matrix(poses["prev"][1]) if "prev" in poses else rc.IDENTITY,
         "T_next": format_matrix(poses["next"][1]) if "next" in poses else rc.IDENTITY,
         "speed_mps": _speeds(cam, list(poses.values())), "_complete": len(poses) == 2,
+        "_sample": sample["token"], "_files": {"keyframe": cam, **{k: o for k, (o, _) in poses.items()}},
     }
+
+
+def check_images(nusc: Any, row: dict) -> None:
+    """Every CAM_FRONT sample/sweep image an index row refers to exists (checked when the row is kept), so a
+    missing sweep fails here, naming the file, and not later in training or evaluation."""
+    for role, sd in row["_files"].items():
+        what = "CAM_FRONT keyframe image" if role == "keyframe" else f"CAM_FRONT {role} sweep"
+        path = Path(nusc.dataroot) / sd["filename"]
+        if not path.is_file():
+            raise DataError(f"nuScenes {what} '{path}' (of keyframe {row['_sample']}, scene "
+                            f"{row['scene']}) does not exist; {_restore(nusc)}. See docs/datasets.md for the "
+                            f"folder layout.")
 
 
 def scene_samples(nusc: Any, scene: dict) -> list[dict]:
@@ -219,8 +259,10 @@ def _index_version(nusc: Any, kind: str, prefix: str, split_params: SplitParams,
             row = sample_row(nusc, sample, frame, scene["name"], fine, prefix)
             if split == "train":
                 if row["_complete"] and row["speed_mps"] >= split_params.min_speed_mps:
+                    check_images(nusc, row)
                     rows[split].append(row)
                 continue
+            check_images(nusc, row)
             target, row["depth_gt"] = rc.gt_entry(gt_dir, Path(row["image"]).with_suffix(".png"))
             rc.write_depth_png(target, lidar_depth(nusc, sample))
             rows[split].append(row)

@@ -50,6 +50,54 @@ def require(path: Path, what: str, fix: str) -> Path:
     return path
 
 
+# How to get a missing or damaged file of a real dataset back: from the dataset's own download (the embedded
+# world's `dvc repro generate` does nothing for real data). `{root}` is the dataset (or devkit data) root.
+RESTORE = {
+    "nuscenes": "restore it from the nuScenes download: unpack the file again from the v1.0 blobs archive "
+                "that holds it (samples/ and sweeps/ of the *_blobs.tgz parts) into '{root}', then rerun",
+    "robotcar": "restore it from the RobotCar download (the traversal's archive) into '{root}' and rerun the "
+                "md4all precompute script that writes it (precompute_rgb_images.py for images, "
+                "precompute_depth_gt.py for clouds), then rerun",
+    "drivingstereo": "restore it from the DrivingStereo download ('Different weathers', full-size left images "
+                     "and depth maps) into '{root}', then rerun",
+}
+
+
+def restore_fix(dataset: str, root: Path | str) -> str:
+    """The restore sentence for one real dataset (see `RESTORE`)."""
+    return RESTORE[dataset].format(root=root)
+
+
+def require_real(path: Path, what: str, dataset: str, root: Path | str) -> Path:
+    """`require` with the restore-from-the-download fix of a real dataset."""
+    return require(path, what, restore_fix(dataset, root) + ".")
+
+
+def check_record_file(path: Path, record_bytes: int, what: str, fix: str) -> int:
+    """Number of fixed-size records in a binary point file; an empty file or a size that is not a multiple of
+    the record size (a cut-off download or copy) raises a DataError naming it."""
+    size = path.stat().st_size
+    if size == 0 or size % record_bytes:
+        state = "is empty (0 bytes)" if size == 0 else (f"is {size} bytes, not a multiple of the {record_bytes}-byte "
+                                                        f"point record, so it was cut off")
+        raise DataError(f"{what} '{path}' {state}; {fix}.")
+    return size // record_bytes
+
+
+def identify(path: Path) -> tuple[str, Path] | None:
+    """(dataset, root) of a file inside a real dataset's folder layout, from marker files beside its
+    ancestors; None when the path is in no known layout. Used only to word error messages."""
+    for folder in Path(path).absolute().parents:
+        if any(folder.glob("v1.0-*/sample_data.json")):
+            return "nuscenes", folder
+        if (folder / "models" / "stereo_wide_left.txt").is_file() or (folder / "stereo.timestamps").is_file():
+            return "robotcar", folder if (folder / "models").is_dir() else folder.parent
+        if (folder / "full-image-calib").is_dir() or folder.name in ("rainy", "foggy") and (
+                folder / "left-image-full-size").is_dir():
+            return "drivingstereo", folder if (folder / "full-image-calib").is_dir() else folder.parent
+    return None
+
+
 def eval_groups(condition_fine: str) -> tuple[str, ...]:
     """md4all's evaluation groups of one sample, e.g. 'night-rain' -> ('night', 'rain')."""
     return tuple(g for g, sub in EVAL_GROUPS.items() if sub in condition_fine)

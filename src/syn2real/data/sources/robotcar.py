@@ -107,13 +107,25 @@ def zbuffer_depth_map(uv: np.ndarray, depth: np.ndarray) -> np.ndarray:
     return depth_map[: CROP_HW[0], : CROP_HW[1]].astype(np.float32)
 
 
+POINT_RECORD_BYTES = 3 * 4  # precomputed cloud: float32 3xN (x, y, z rows), so whole 12-byte points
+
+
+def _restore(root: Path) -> str:
+    return rc.restore_fix("robotcar", root)
+
+
 def lidar_depth(root: Path, scene: str, ts: str, K: np.ndarray, G_ci: np.ndarray) -> np.ndarray:
+    """GT map of one val/test frame; an empty, cut-off or non-projecting cloud raises a DataError naming it."""
     path = rc.require(root / scene / PCD_DIR / f"{ts}.pcd.bin", "RobotCar precomputed LiDAR cloud",
                       "run md4all's data/robotcar/precompute_depth_gt.py for val and test.")
+    rc.check_record_file(path, POINT_RECORD_BYTES, "RobotCar precomputed LiDAR cloud", _restore(root))
     flat = np.fromfile(path, dtype=np.float32)
-    if flat.size % 3:
-        raise DataError(f"RobotCar cloud '{path}' has {flat.size} floats, not a multiple of 3 (3xN float32).")
-    return zbuffer_depth_map(*project(flat.reshape(3, -1).astype(np.float64), K, G_ci))
+    depth_map = zbuffer_depth_map(*project(flat.reshape(3, -1).astype(np.float64), K, G_ci))
+    if not depth_map.any():
+        raise DataError(f"RobotCar frame {ts} of '{root / scene}' projects no point of the precomputed cloud "
+                        f"'{path}' into the {CROP_HW[1]}x{CROP_HW[0]} crop, so it would be evaluated on an empty "
+                        f"ground-truth map; the cloud is damaged: {_restore(root)}.")
+    return depth_map
 
 
 def read_split(path: Path, split: str) -> list[tuple[str, str, str]]:
@@ -158,7 +170,7 @@ def camera_pose(pose_to_context: np.ndarray, vehicle_to_optical: np.ndarray) -> 
 
 def _neighbours(root: Path, scene: str) -> dict[str, tuple[str, str]]:
     path = rc.require(root / scene / "stereo.timestamps", "RobotCar timestamps file",
-                      "it ships with every RobotCar traversal.")
+                      "it ships with every RobotCar traversal: restore it from the traversal's download.")
     stamps = [line.split()[0] for line in path.read_text().splitlines() if line.strip()]
     return {t: (stamps[max(i - 1, 0)], stamps[min(i + 1, len(stamps) - 1)]) for i, t in enumerate(stamps)}
 
@@ -174,8 +186,9 @@ class _Scene:
 
     def image(self, ts: str) -> str:
         rel = f"{self.scene}/{CAMERA}/{ts}.png"
-        rc.require(self.root / rel, "RobotCar image", "run md4all's precompute_rgb_images.py (demosaic + "
-                   "undistort in place) on the traversal.")
+        rc.require(self.root / rel, "RobotCar image", "restore it from the RobotCar download (the traversal's "
+                   "stereo/left archive) and run md4all's precompute_rgb_images.py (demosaic + undistort in place) "
+                   "on the traversal.")
         return rel
 
     def row(self, prev: str, ts: str, nxt: str) -> dict:

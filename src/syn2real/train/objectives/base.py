@@ -24,7 +24,8 @@ class ModuleObjective:
     """Base for objectives made of named modules: `self.trainable` (optimised) and `self.frozen` (eval, no grad).
 
     Subclasses set both dicts in `__init__` and implement `step` and `export`. Optional hooks the loop calls:
-    `on_epoch_start(epoch)`, `after_backward()` (e.g. a discriminator update), `extra_state()`.
+    `on_epoch_start(epoch)` and `after_step()` (after the optimizer step, e.g. a discriminator update).
+    `extra_state()` / `load_extra_state(state)` add to what `state_dict` / `load_state_dict` save for resume.
     """
 
     trainable: dict[str, nn.Module]

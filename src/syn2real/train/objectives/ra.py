@@ -4,7 +4,8 @@ Frozen day model and frozen SA model (Φ_syn) both predict on the same real `col
 condition, once per batch under no_grad; the student (initialised from the SA model) sees `color_aug`.
 C = exp(-beta |D_syn - D_day| / D_syn) (`denominator: code` divides by D_day), W = C + epsilon (W = 1 for
 `reweight: false`); L_cd = mean W |D_real - D_syn| / D_real (code: / D_syn) per scale. The KL prior compares
-the soft histogram of the student's scale-0 depth on the batch's ADVERSE samples with Dist_day. In ra-gan a
+the soft histogram of the student's scale-0 depth on the batch's ADVERSE samples with Dist_day
+(`kl_direction: code` floors and renormalises that histogram as the authors' code does). In ra-gan a
 DepthDiscriminator (own Adam) learns day-model depth on daytime samples vs student depth on adverse ones.
 """
 
@@ -21,7 +22,8 @@ from syn2real.losses import adversarial, histogram
 from syn2real.losses.reweight import consistency_map, reweight, reweighted_pseudo_label_loss
 from syn2real.train import distributed
 from syn2real.train.objectives.base import ModuleObjective
-from syn2real.train.objectives.sa import STUDENT_PARTS, depths, distill_terms, student_pass, teacher_pass
+from syn2real.train.objectives.sa import (STUDENT_PARTS, cost_volume_term, depths, pose_terms, student_pass,
+                                          teacher_pass)
 
 LD_DENOMINATOR = {"paper": "student", "code": "teacher"}
 GAN_BETAS = (0.5, 0.999)  # pix2pix/CycleGAN discriminator Adam
@@ -83,6 +85,8 @@ class RAObjective(ModuleObjective):
         if self.variant.prior == "kl":
             p_adv = histogram.soft_histogram(depth[adverse], self.prior.num_bins, self.prior.min_depth,
                                              self.prior.max_depth, self.prior.softness)
+            if self.p.kl_direction == "code":  # the authors' floor: their log(P_adv) has no other
+                p_adv = histogram.floor_histogram(p_adv, depth[adverse].numel())
             return self.p.kl_weight * histogram.kl_prior_loss(p_adv, self.dist_day.to(p_adv), self.p.kl_direction)
         real = day_out[("depth", 0)].float()[~adverse]
         self._pending = (real, depth[adverse].detach()) if len(real) else None
@@ -92,9 +96,10 @@ class RAObjective(ModuleObjective):
         day_out = teacher_pass(self.day, batch, "color", False, self.cv_edge_mask)
         sa_out = teacher_pass(self.sa, batch, "color", True, self.cv_edge_mask)
         student = student_pass(self.student, batch, True, self.cv_edge_mask, self.static_p, self.zero_p)
-        distilled = distill_terms(student, sa_out, self.weights, self.num_scales)
+        # Only the terms L_real uses: L_cd replaces SA's L_d, and L_feat is not part of it.
         terms = {"cd": self._cd(student, sa_out, day_out), "prior": self._prior(student, day_out, batch),
-                 "cv": distilled["cv"], "rot": distilled["rot"], "trans": distilled["trans"]}
+                 "cv": cost_volume_term(student, sa_out, self.weights.w_cv),
+                 **pose_terms(student, sa_out, self.weights.w_T)}
         terms["loss"] = torch.stack(list(terms.values())).sum()
         return terms
 

@@ -60,16 +60,27 @@ def depths(out: dict, num_scales: int) -> list[Tensor]:
     return [out[("depth", s)].float() for s in range(num_scales)]
 
 
+def cost_volume_term(student: dict, teacher: dict, weight: float) -> Tensor:
+    """Weighted L_cv between the high-level cost volumes; a zero (not computed) when `weight` is 0."""
+    if weight <= 0:
+        return student[("depth", 0)].new_zeros((), dtype=torch.float32)
+    return weight * distill.cost_volume_loss(student["hl_cost_volume"].float(), teacher["hl_cost_volume"].float())
+
+
+def pose_terms(student: dict, teacher: dict, weight: float) -> dict[str, Tensor]:
+    """Weighted L_T split into its "rot" and "trans" parts."""
+    pose = distill.pose_loss(student["axisangle"].float(), student["translation"].float(),
+                             teacher["axisangle"].float(), teacher["translation"].float())
+    return {"rot": weight * pose["rot"], "trans": weight * pose["trans"]}
+
+
 def distill_terms(student: dict, teacher: dict, w: SAVariant, num_scales: int) -> dict[str, Tensor]:
     """Weighted L_d, L_cv, L_T (rot + trans) and L_feat of a student against a frozen teacher."""
     zero = student[("depth", 0)].new_zeros((), dtype=torch.float32)
     terms = {"depth": w.w_d * distill.depth_pseudo_label_loss(depths(student, num_scales),
                                                               depths(teacher, num_scales))}
-    terms["cv"] = (w.w_cv * distill.cost_volume_loss(student["hl_cost_volume"].float(),
-                                                     teacher["hl_cost_volume"].float()) if w.w_cv > 0 else zero)
-    pose = distill.pose_loss(student["axisangle"].float(), student["translation"].float(),
-                             teacher["axisangle"].float(), teacher["translation"].float())
-    terms["rot"], terms["trans"] = w.w_T * pose["rot"], w.w_T * pose["trans"]
+    terms["cv"] = cost_volume_term(student, teacher, w.w_cv)
+    terms.update(pose_terms(student, teacher, w.w_T))
     terms["feat"] = (w.w_feat * distill.feature_loss([f.float() for f in student["features"]],
                                                      [f.float() for f in teacher["features"]])
                      if w.w_feat > 0 else zero)

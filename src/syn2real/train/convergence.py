@@ -1,0 +1,188 @@
+"""Whether a training run converged: a loss plateau check and, for the day model, a val-metric check.
+
+The criterion of each training stage is its `params.yaml` key `convergence`:
+
+* loss plateau: with `n` recorded steps and `w = floor(window * n)`, the mean total loss (the objective's
+  `loss`, one value per step) over the last `w` steps is within `loss_tol` (relative) of its mean over the
+  `w` steps before them. Fewer than `2 / window` steps leave a window empty: not converged.
+* val metric (train_day): a held-out metric (lower is better, e.g. day AbsRel on the val split) measured every
+  `val_every` epochs and at the last one; converged only if its relative improvement between the last two
+  measurements is below `val_tol`. Without a val split the check is recorded as not run and does not block.
+
+Everything here is pure: the loop records the numbers, these functions judge them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Callable, Sequence
+
+# Floating-point slack of the window arithmetic (0.29 * 100 = 28.999999999999996 must give 29 steps).
+_EPS = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class Check:
+    """One convergence check as train.json records it.
+
+    Attributes:
+        name: e.g. ``loss_plateau``, ``val_abs_rel_change``.
+        value: the measured relative change (None where it could not be measured).
+        threshold: the tolerance it is compared with.
+        passed: whether it allows "converged" (a check that could not run for want of data says so in `note`).
+        note: what was compared, or why nothing was.
+        label: short human name for the stderr line (not written to train.json).
+        ran: False where there was nothing to check (no val split); such a check passes and says so.
+    """
+
+    name: str
+    value: float | None
+    threshold: float
+    passed: bool
+    note: str
+    label: str = ""
+    ran: bool = True
+
+    def as_json(self) -> dict[str, Any]:
+        return {"name": self.name, "value": self.value, "threshold": self.threshold, "passed": self.passed,
+                "note": self.note}
+
+
+@dataclasses.dataclass(frozen=True)
+class Validation:
+    """A held-out metric the loop measures between epochs (lower is better).
+
+    Attributes:
+        metric: column name in the val curve, e.g. ``abs_rel``.
+        label: human name, e.g. ``val AbsRel``.
+        every: epochs between measurements (the last epoch is always measured).
+        tol: converged if the relative improvement of the last two measurements is below this.
+        measure: returns the metric of the current model (called on the main process only; it may leave the
+            networks in eval mode; None or NaN: no image could be scored, the point is left out); None
+            itself when there is nothing to measure on (see `missing`).
+        missing: why there is no measurement, e.g. ``no val split``; used when `measure` is None.
+    """
+
+    metric: str
+    label: str
+    every: int
+    tol: float
+    measure: Callable[[], float | None] | None
+    missing: str = "no val split"
+
+
+def window_steps(n: int, window: float) -> int:
+    """Steps in one window: floor(window * n), with float slack (0 when the series is too short)."""
+    return int(math.floor(window * n + _EPS))
+
+
+def relative_change(previous: float, last: float) -> float | None:
+    """|last - previous| / |previous| (0 if both are 0, None if only `previous` is 0)."""
+    if previous == 0:
+        return 0.0 if last == 0 else None
+    return abs(last - previous) / abs(previous)
+
+
+def loss_plateau(losses: Sequence[float], window: float, tol: float) -> Check:
+    """The loss check: mean of the last window vs the window before it.
+
+    Args:
+        losses: total loss per step, in step order.
+        window: share of the steps in one window, in (0, 0.5].
+        tol: relative tolerance on the change of the window means.
+
+    Returns:
+        a `Check` named ``loss_plateau`` whose value is the relative change of the means.
+    """
+    n, w = len(losses), window_steps(len(losses), window)
+    label = "loss plateau"
+    if w < 1:
+        need = math.ceil(1 / window - _EPS)
+        return Check("loss_plateau", None, tol, False, f"only {n} steps: a window of {window:g} of them is "
+                     f"empty; two windows need at least {need} steps (train longer or raise window)", label)
+    prev, last = losses[n - 2 * w:n - w], losses[n - w:]
+    prev_mean, last_mean = sum(prev) / w, sum(last) / w
+    change = relative_change(prev_mean, last_mean)
+    note = (f"mean loss {last_mean:.6g} over steps {n - w + 1}-{n} vs {prev_mean:.6g} over steps "
+            f"{n - 2 * w + 1}-{n - w}")
+    return Check("loss_plateau", change, tol, change is not None and change < tol, note, label)
+
+
+def validation_epochs(epochs: int, every: int) -> list[int]:
+    """The 1-based epochs after which the val metric is measured: every `every`-th and the last."""
+    return [e for e in range(1, epochs + 1) if e % every == 0 or e == epochs]
+
+
+def val_improvement(curve: Sequence[dict[str, float]], metric: str, tol: float, label: str) -> Check:
+    """The val check: relative improvement (previous - last) / previous of the last two measurements.
+
+    Args:
+        curve: rows with ``epoch`` and `metric`, in epoch order.
+        metric: the metric's key (lower is better).
+        tol: converged if the improvement is below this (a worse last value passes: training more won't help).
+        label: human name of the metric, e.g. ``val AbsRel``.
+
+    Returns:
+        a `Check` named ``val_<metric>_change``.
+    """
+    name = f"val_{metric}_change"
+    if len(curve) < 2:
+        return Check(name, None, tol, False, f"{len(curve)} val measurement(s): the change needs two (train "
+                     f"more epochs or lower val_every)", f"{label} change")
+    (e0, v0), (e1, v1) = ((r["epoch"], r[metric]) for r in curve[-2:])
+    gain = None if v0 == 0 else (v0 - v1) / abs(v0)
+    note = f"{label} {v1:.6g} after epoch {e1} vs {v0:.6g} after epoch {e0} (improvement > 0: better)"
+    return Check(name, gain, tol, gain is not None and gain < tol, note, f"{label} change")
+
+
+def not_checked(validation: Validation) -> Check:
+    """The val check where nothing could be measured: it passes, and train.json says it did not run."""
+    return Check(f"val_{validation.metric}_change", None, validation.tol, True,
+                 f"{validation.missing}: not checked; converged rests on the loss check alone",
+                 f"{validation.label}: {validation.missing}", ran=False)
+
+
+def judge(losses: Sequence[float], window: float, loss_tol: float, validation: Validation | None,
+          val_curve: Sequence[dict[str, float]]) -> list[Check]:
+    """All checks of one run: the loss plateau, then the val check when the stage has a validation."""
+    checks = [loss_plateau(losses, window, loss_tol)]
+    if validation is not None:
+        checks.append(not_checked(validation) if validation.measure is None else
+                      val_improvement(val_curve, validation.metric, validation.tol, validation.label))
+    return checks
+
+
+def summary(checks: Sequence[Check], val_curve: Sequence[dict[str, float]] | None) -> dict[str, Any]:
+    """The ``convergence`` block of train.json: verdict, checks, and the val curve where there is one."""
+    out: dict[str, Any] = {"converged": all(c.passed for c in checks), "checks": [c.as_json() for c in checks]}
+    if val_curve is not None:
+        out["val_curve"] = [dict(r) for r in val_curve]
+    return out
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.2g} %" if abs(100 * x) < 10 else f"{100 * x:.0f} %"
+
+
+def describe(check: Check) -> str:
+    """One check in words: ``loss plateau 1.3 % < 2 %``, or why it could not be judged."""
+    if not check.ran:
+        return check.label
+    if check.value is None:
+        return f"{check.label}: {check.note.split(':')[0]}"
+    sign = "<" if check.passed else ">="
+    return f"{check.label} {_pct(check.value)} {sign} {_pct(check.threshold)}"
+
+
+def verdict_line(checks: Sequence[Check]) -> str:
+    """The stderr line: ``converged: yes (loss plateau 1.3 % < 2 %; val AbsRel change 0.8 % < 2 %)``."""
+    word = "yes" if all(c.passed for c in checks) else "no"
+    return f"converged: {word} ({'; '.join(describe(c) for c in checks)})"
+
+
+def val_tsv(curve: Sequence[dict[str, float]], metric: str) -> str:
+    """The val curve as TSV: epoch, step, metric."""
+    lines = [f"epoch\tstep\t{metric}"]
+    lines += [f"{r['epoch']}\t{r['step']}\t{r[metric]:.6g}" for r in curve]
+    return "\n".join(lines) + "\n"
