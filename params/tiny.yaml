@@ -10,11 +10,12 @@ dag:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
   baselines: {nuscenes: val}
   replicates:
+    seeds: []
     datasets: [nuscenes]
     sa_variants: [sa-cv]
     ra_variants: [ra-full]
     runs: [ra-full]
-    frames: [multi]
+    frames: [single]          # the tiny profile evaluates ra-full single-frame (its Ours-Single row)
   evals:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
     nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}

@@ -161,7 +161,7 @@ def test_seed_replicates_rerun_nothing_that_ran_and_give_mean_and_std(runs):
     for root in (dvc_root, smk_root):
         run(["syn2real", "params", "use", "--set", "dag.replicates.seeds=[7]"], root)
     replicate = {"train_sa_seed@nuscenes-sa-cv-7", "train_ra_seed@nuscenes-ra-full-7",
-                 "evaluate_seed@nuscenes-ra-full-multi-7"}
+                 "evaluate_seed@nuscenes-ra-full-single-7"}
     assert stale_dvc_stages(dvc_root) == replicate | {"tables"}
     planned = stale_snakemake_rules(smk_root)
     assert {r: planned.get(r) for r in ("train_sa_seed", "train_ra_seed", "evaluate_seed", "train_day",
@@ -174,5 +174,5 @@ def test_seed_replicates_rerun_nothing_that_ran_and_give_mean_and_std(runs):
     assert (weights / "ra-full-s7/depth.pth").read_bytes() != (weights / "ra-full/depth.pth").read_bytes()
     table1 = (dvc_root / "reports/tables/table1.md").read_text()
     assert "sample std over up to 2 training seeds" in table1
-    row = next(line for line in table1.splitlines() if line.startswith("| Ours-Multi (ra-full) |"))
+    row = next(line for line in table1.splitlines() if line.startswith("| Ours-Single (ra-full)"))  # † marks an unconverged model
     assert row.count("±") == 12, row  # 3 conditions x 4 metrics, each mean ± std over the two seeds

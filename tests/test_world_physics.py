@@ -30,7 +30,7 @@ day: {sun: 1.25, ambient: [0.30, 0.36, 0.46], exposure: 1.0, gain: 1.0, shot_noi
 night: {ambient: [0.002, 0.0025, 0.004], exposure: 1.0, gain: 6.0, shot_noise: 0.0005, read_noise: 0.0008,
         glare: 1.0, city_lights: 1.0, lamp_lumens: 12.0, vehicle_lights: 1.0, headlights: 110.0,
         headlight_width: 0.32, headlight_cutoff: 0.005}
-rain: {ambient: [0.36, 0.38, 0.41], exposure: 1.15, gain: 1.6, shot_noise: 0.0005, read_noise: 0.0008, glare: 0.4,
+rain: {sun: 0.0, ambient: [0.36, 0.38, 0.41], exposure: 1.15, gain: 1.6, shot_noise: 0.0005, read_noise: 0.0008, glare: 0.4,
        vehicle_lights: 0.5, haze: 0.12, visibility: [40.0, 110.0], airlight: 1.5, wet_road_albedo: 0.5,
        wet_albedo: 0.8, reflectance: 1.0, puddles: 0.35, streak_density: 1.0, streak_length: [8.0, 28.0],
        streak_opacity: [0.15, 0.6], streak_brightness: 2.2, droplets: [3, 8], droplet_size: [0.02, 0.07]}
@@ -100,7 +100,7 @@ def test_preset_override_is_partial_and_merged():
     assert dark.night.gain == 8.0 and isinstance(dark.night.gain, float)
     assert dataclasses.replace(dark.night, gain=base.night.gain) == base.night
     assert (dark.day, dark.rain, dark.fog) == (base.day, base.rain, base.fog)
-    assert world.physics_for("nuscenes") == base
+    assert world.physics_for("drivingstereo") == base  # no override of its own
 
 
 @pytest.mark.parametrize("override, needle", [
