@@ -117,17 +117,13 @@ def test_counts_table_total_counts_distinct_samples_not_overlapping_groups():
     assert text.splitlines()[1].split() == ["val", "4", "6", "7", "12"]
 
 
-def test_cli_prints_distinct_samples_as_total_of_overlapping_groups(raw, tmp_path, monkeypatch, capsys):
+def _split_real_with(build_index, raw, tmp_path, monkeypatch):
+    """Run `syn2real split` with data.source real and the nuScenes adapter replaced by `build_index`;
+    returns the index folder."""
     import sys
     import types
 
     import yaml
-
-    samples = index_lib.build_samples(_frames(raw), "depth")
-    fine = ["night-rain", "night-rain", "day-clear"]  # 5 group memberships for 3 samples
-
-    def build_index(root, split_params, dataset, gt_dir):
-        return {split: samples.iloc[:3].assign(condition_fine=fine) for split in ("train", "val", "test")}
 
     monkeypatch.setitem(sys.modules, "syn2real.data.sources.nuscenes", types.SimpleNamespace(build_index=build_index))
     fake_raw = tmp_path / "raw"
@@ -136,8 +132,20 @@ def test_cli_prints_distinct_samples_as_total_of_overlapping_groups(raw, tmp_pat
     params = yaml.safe_load(PARAMS.read_text())
     params["data"]["source"] = "real"
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    split_stage.main(["--dataset", "nuscenes", "--raw", str(fake_raw), "--out", str(tmp_path / "index"),
+    out = tmp_path / "index"
+    split_stage.main(["--dataset", "nuscenes", "--raw", str(fake_raw), "--out", str(out),
                       "--params", str(tmp_path / "params.yaml")])
+    return out
+
+
+def test_cli_prints_distinct_samples_as_total_of_overlapping_groups(raw, tmp_path, monkeypatch, capsys):
+    samples = index_lib.build_samples(_frames(raw), "depth")
+    fine = ["night-rain", "night-rain", "day-clear"]  # 5 group memberships for 3 samples
+
+    def build_index(root, split_params, dataset, gt_dir):
+        return {split: samples.iloc[:3].assign(condition_fine=fine) for split in ("train", "val", "test")}
+
+    _split_real_with(build_index, raw, tmp_path, monkeypatch)
     lines = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
     assert lines[0] == ["split", "day", "night", "rain", "total"]
     assert lines[1:] == [[split, "1", "2", "2", "3"] for split in ("train", "val", "test")]
@@ -198,11 +206,7 @@ def test_cli_errors_name_the_path(raw, tmp_path):
 
 
 def test_real_source_dispatches_to_adapter_and_resolves_computed_gt(raw, tmp_path, monkeypatch):
-    import sys
-    import types
-
     import cv2
-    import yaml
 
     from syn2real.data.dataset import DepthDataset, load_index
 
@@ -216,17 +220,7 @@ def test_real_source_dispatches_to_adapter_and_resolves_computed_gt(raw, tmp_pat
         train = samples.iloc[:2].assign(depth_gt="gt/cam/g.png", condition_fine="day-clear")
         return {"train": train, "val": samples.iloc[2:3].assign(condition_fine="day-clear")}
 
-    monkeypatch.setitem(sys.modules, "syn2real.data.sources.nuscenes",
-                        types.SimpleNamespace(build_index=build_index))
-    fake_raw = tmp_path / "raw"
-    fake_raw.mkdir()
-    (fake_raw / "SOURCE.json").write_text(json.dumps({"source": "real", "root": str(raw)}))
-    params = yaml.safe_load(PARAMS.read_text())
-    params["data"]["source"] = "real"
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    out = tmp_path / "index"
-    split_stage.main(["--dataset", "nuscenes", "--raw", str(fake_raw), "--out", str(out),
-                      "--params", str(tmp_path / "params.yaml")])
+    out = _split_real_with(build_index, raw, tmp_path, monkeypatch)
     assert calls == {"root": raw, "dataset": "nuscenes"}
     assert json.loads((out / "meta.json").read_text())["root"] == str(raw)
     table, root = load_index(out, "train")
