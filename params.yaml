@@ -244,7 +244,9 @@ train:
   seed: 1                      # the authors' --pytorch_random_seed
   batch_size: 8                # global batch (paper: 12)
   devices: 1                   # processes for DDP via torchrun (1 = plain process)
-  precision: bf16              # fp32 | bf16 | fp16 autocast (bf16 uses AMX on this CPU; see benchmarks)
+  precision: auto              # auto | fp32 | bf16 | fp16 autocast. auto: bf16 where the device computes it natively
+                               # (CUDA with bf16, CPUs with AVX512-BF16 or AMX), else fp32: bf16 on an AVX2-only CPU
+                               # falls back to slow convolutions, 6.4x slower (reports/benchmarks/precision_auto.tsv)
   channels_last: true          # NHWC memory format (faster convolutions with bf16)
   compile: false               # torch.compile the networks (GPU; slow to warm up on CPU)
   compile_losses: true         # torch.compile the photometric loss (fuses ~30 passes; eager fall-back, see docs/scaling.md)
@@ -346,7 +348,8 @@ evaluate:
   protocols: {nuscenes: md4all, robotcar: md4all, drivingstereo: weatherdepth}
   batch_size: 32               # inference batch (no augmentation, no flip TTA); 32: 52.6 frames/s here vs 39.4 at 16
   num_workers: 0               # DataLoader workers for evaluation
-  precision: bf16              # fp32 | bf16 autocast for the networks (metrics are always float64); bf16 ~1.8x faster here
+  precision: auto              # auto | fp32 | bf16 autocast for the networks (metrics are always float64); auto as
+                               # train.precision: bf16 ~1.8x faster with AMX, far slower on AVX2-only CPUs
   channels_last: true          # NHWC memory format for the networks (pairs well with bf16 on CPU)
   figure_samples: 2            # per condition: input, GT and prediction kept in <out>.samples.npz (Fig. 4)
 

@@ -35,7 +35,7 @@ from common import median_time, parse_size, peak_rss_mib, read_tsv, reports_dir,
 
 REFERENCE_S = {(64, 192, 8): 1.21, (96, 320, 8): 2.66}
 GRID = [("1", None), ("1", "PASSIVE"), ("2", None), ("2", "PASSIVE")]  # (threads, OMP_WAIT_POLICY)
-COLUMNS = ["height", "width", "batch", "precision", "device", "channels_last", "compile", "median_s", "min_s",
+COLUMNS = ["height", "width", "batch", "requested", "precision", "device", "channels_last", "compile", "median_s", "min_s",
            "reference_s", "speedup_vs_reference", "baseline_networks_fp32_s", "speedup_vs_baseline",
            "gflop_per_step", "gflop_per_s", "peak_rss_mib", "peak_gpu_mib", "threads", "omp_wait_policy"]
 
@@ -73,8 +73,11 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
     from syn2real.train.loop import DTYPES, make_optimizer, prepare_modules, set_deterministic, to_device
     from syn2real.train.objectives.day import DayObjective
 
+    from syn2real.precision import resolve
+
     p = load_params(Path(__file__).resolve().parents[1] / "params.yaml")
     dev = torch.device(device)
+    requested, precision = precision, resolve(precision, dev)  # `auto` is timed as what it is here
     train = p["train"].__class__(**{**p["train"].__dict__, "precision": precision,
                                     "channels_last": precision != "fp32", "compile": compile_})
     set_deterministic()  # as fit() does
@@ -113,7 +116,8 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
         (median, times), (baseline, _) = interleaved_medians([step, baseline_fn], steps)
     gflop = counter.get_total_flops() / 1e9
     ref, speedup = reference_ratio(h, w, batch_size, median)
-    return {"height": h, "width": w, "batch": batch_size, "precision": precision, "device": dev.type,
+    return {"height": h, "width": w, "batch": batch_size, "requested": requested, "precision": precision,
+            "device": dev.type,
             "channels_last": train.channels_last, "compile": compile_, "median_s": round(median, 3),
             "min_s": round(min(times), 3), "reference_s": ref, "speedup_vs_reference": speedup,
             "gflop_per_step": round(gflop, 1), "gflop_per_s": round(gflop / median, 1),
@@ -182,6 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--device", default="cpu", help="torch device type: cpu or cuda")
     ap.add_argument("--compile", action="store_true", help="torch.compile the networks (train.compile)")
     ap.add_argument("--grid", action="store_true", help="threads x OMP_WAIT_POLICY grid at the first size")
+    ap.add_argument("--table", default="train_step", help="reports/benchmarks/<table>.tsv to write")
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:  # child process: one configuration, JSON on stdout
@@ -203,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
                            "threads": threads or "", "omp_wait_policy": policy or "default"}
                 rows.append([row.get(c, "") for c in COLUMNS])
                 print(row, flush=True)
-    write_tsv("train_threads" if args.grid else "train_step", COLUMNS, rows,
+    write_tsv("train_threads" if args.grid else args.table, COLUMNS, rows,
               [f"median of {args.steps} steps after 1 FLOP-counted warm-up; one process per row; "
                "reference = Manydepth networks' forward+backward alone, batch 8, project 2-core CPU; baseline = "
                "the same network set's fp32 forward+backward re-measured in this process, alternating with the step"])

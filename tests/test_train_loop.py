@@ -178,3 +178,16 @@ def test_two_process_ddp_matches_single_process(tmp_path):
 
 if __name__ == "__main__":
     _train(Path(sys.argv[1]), Path(sys.argv[2]), kill_at=int(sys.argv[3]) if len(sys.argv) > 3 else 0)
+
+
+def test_train_json_records_the_resolved_precision(tmp_path):
+    """`precision: auto` is resolved before training: train.json names what actually ran."""
+    import json
+
+    from syn2real import precision
+
+    torch.set_num_threads(1)
+    fit(ToyObjective(), ToyData(), dataclasses.replace(PARAMS, precision="auto"), epochs=1, lr=PARAMS.lr,
+        out_dir=tmp_path / "out", state_dir=tmp_path / "state", config={"toy": 1}, progress=False)
+    recorded = json.loads((tmp_path / "out" / "train.json").read_text())["train"]["precision"]
+    assert recorded == precision.resolve("auto", "cpu") and recorded != "auto"

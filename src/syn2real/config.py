@@ -270,7 +270,7 @@ class ModelParams:
 @dataclasses.dataclass(frozen=True)
 class TrainParams:
     seed: int
-    precision: Literal["fp32", "bf16", "fp16"]
+    precision: Literal["auto", "fp32", "bf16", "fp16"]
     channels_last: bool
     compile: bool
     compile_losses: bool
@@ -379,7 +379,7 @@ class TrainRAParams:
 @dataclasses.dataclass(frozen=True)
 class EvaluateParams:
     protocols: dict[str, Literal["md4all", "weatherdepth"]]
-    precision: Literal["fp32", "bf16"]
+    precision: Literal["auto", "fp32", "bf16"]
     channels_last: bool
     min_depth: float = spec(gt=0)
     caps: dict[str, float]

@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 from typing import Any, Iterable, Literal, Mapping, Protocol
 
@@ -17,6 +16,7 @@ import torch
 from syn2real.evaluation.aggregate import MEDIAN_SUFFIX
 from syn2real.evaluation.metrics import (depth_range_sums, evaluate_batch, score_pixels, valid_pixels,
                                         weatherdepth_settings)
+from syn2real.precision import autocast
 
 Frames = Literal["single", "multi", "mono"]
 FRAMES: tuple[str, ...] = ("single", "multi", "mono")
@@ -93,13 +93,6 @@ def score_batch(gt: torch.Tensor, pred: torch.Tensor, protocol: EvalProtocol) ->
     return [{k: v[i] for k, v in lists.items()} if ok else None for i, ok in enumerate(scored.tolist())]
 
 
-def _autocast(device: torch.device, precision: str) -> contextlib.AbstractContextManager:
-    if precision == "fp32":
-        return contextlib.nullcontext()
-    dtype = torch.bfloat16 if precision == "bf16" else torch.float16
-    return torch.autocast(device_type=device.type, dtype=dtype)
-
-
 def _to_device(batch: Mapping[Any, Any], device: torch.device) -> dict:
     return {k: v.to(device) if torch.is_tensor(v) else v for k, v in batch.items()}
 
@@ -116,7 +109,7 @@ def run_evaluation(model: DepthModel, batches: Iterable[Mapping[Any, Any]], fram
         frames: inference mode.
         protocol: scoring protocol.
         device: where inference runs.
-        precision: ``fp32`` | ``bf16`` | ``fp16`` autocast for the networks (metrics always in float64).
+        precision: ``auto`` | ``fp32`` | ``bf16`` | ``fp16`` autocast for the networks (metrics always in float64).
         sample_indices: dataset indices whose input, GT and prediction are kept (qualitative figure).
 
     Returns:
@@ -130,7 +123,7 @@ def run_evaluation(model: DepthModel, batches: Iterable[Mapping[Any, Any]], fram
     with torch.inference_mode():
         for batch in batches:
             batch = _to_device(batch, device)
-            with _autocast(device, precision):
+            with autocast(device, precision):
                 depth = predict_depth(model, batch, frames)
             depth = depth.float()
             scores = score_batch(batch["depth_gt"], depth, protocol)

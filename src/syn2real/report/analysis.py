@@ -28,6 +28,7 @@ from syn2real.errors import DataError
 from syn2real.evaluation.inference import EvalProtocol, predict_depth, score_batch
 from syn2real.io import atomic_path
 from syn2real.losses.reweight import consistency_map
+from syn2real.precision import autocast
 
 Translate = Callable[[np.ndarray, str, str], np.ndarray]  # (day uint8 (H, W, 3), condition, key) -> uint8
 Predict = Callable[[Tensor, Tensor], Tensor]  # (images (B, 3, H, W) in [0, 1], K (B, 4, 4)) -> depth (B, 1, H, W)
@@ -107,13 +108,10 @@ def load_oracle_frames(raw: Path, rows: Iterable[Mapping[str, str]], translate: 
 
 def model_predictor(model: Any, device: torch.device, precision: str = "fp32") -> Predict:
     """Single-frame depth (both inputs the current frame, pose from the pose net) as a `Predict`."""
-    dtype = {"bf16": torch.bfloat16, "fp16": torch.float16}.get(precision)
-
     def predict(images: Tensor, K: Tensor) -> Tensor:
         batch = {("color", 0, 0): images.to(device), ("K", 0): K.to(device),
                  ("inv_K", 0): torch.linalg.inv(K).to(device)}
-        with torch.inference_mode(), torch.autocast(device.type, dtype=dtype or torch.bfloat16,
-                                                    enabled=dtype is not None):
+        with torch.inference_mode(), autocast(device, precision):
             return predict_depth(model, batch, "single").float().cpu()
 
     return predict

@@ -17,7 +17,8 @@ from syn2real.config import PriorParams, load_params
 from syn2real.errors import DataError
 from syn2real.io import atomic_path, write_text
 from syn2real.losses.histogram import bin_centers, soft_histogram
-from syn2real.train.loop import DTYPES, to_device
+from syn2real.precision import autocast
+from syn2real.train.loop import to_device
 
 BATCH = 16
 
@@ -50,7 +51,7 @@ def predicted_depths(model: Any, dataset: Any, precision: str, device: torch.dev
     loader = torch.utils.data.DataLoader(dataset, batch_size=BATCH, shuffle=False)
     for batch in loader:
         batch = to_device(batch, device, False)
-        with torch.no_grad(), torch.autocast(device.type, dtype=DTYPES[precision], enabled=precision != "fp32"):
+        with torch.no_grad(), autocast(device, precision):
             yield predict_depth(model, batch, "multi").float().cpu()
 
 

@@ -35,11 +35,12 @@ from tqdm import tqdm
 from syn2real.config import TrainParams
 from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
+from syn2real.precision import DTYPES
+from syn2real.precision import resolve as resolve_precision
 from syn2real.train import checkpoint, convergence, distributed
 from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
-DTYPES = {"fp32": torch.float32, "bf16": torch.bfloat16, "fp16": torch.float16}
 # Part of the resume key: a state written by a loop that kept other records is never resumed.
 STATE_VERSION = 2
 
@@ -358,6 +359,8 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
         validation: a held-out metric measured after the epochs it names (the day model's val AbsRel).
     """
     info = distributed.current()
+    # `auto` becomes what this device runs natively, so train.json and the resume key name the real one.
+    params = dataclasses.replace(params, precision=resolve_precision(params.precision, objective.device))
     set_deterministic()
     prepare_modules(objective, params)
     trainable = list(objective.trainable_parameters())
