@@ -1,7 +1,8 @@
 # syn2real — the one configuration file. Sections are named after the stages that read them; each DVC stage
 # and Snakemake rule lists only the keys it reads, so changing a key reruns exactly what depends on it.
 # Every key is required here (no hidden defaults in Python); `src/syn2real/config.py` parses each section into
-# a frozen dataclass and rejects unknown keys, wrong types and out-of-range values before any work starts.
+# a frozen pydantic dataclass and rejects unknown keys, wrong types, out-of-range values and contradicting keys
+# before any work starts; workflow/schemas/params.schema.json is its JSON schema (`syn2real params schema`).
 # Profiles (params/tiny.yaml, params/nuscenes.yaml, ...) are override files merged on top of this one by
 # `syn2real params use <profile>`.
 
@@ -230,7 +231,13 @@ pair:
 # Network architecture shared by every training stage, prior and evaluation.
 model:
   num_layers: 18               # ResNet depth: 18 (paper) | 50
-  pretrained_path: null        # local ImageNet ResNet weights file (.pth); null = random init, never downloaded
+  # Encoder initialisation: imagenet (the paper: ResNet encoders start from torchvision's published ImageNet
+  # weights, read from model.pretrained_path) | random (Kaiming). Embedded default random: this project never
+  # downloads anything and the embedded world is trained from scratch on a CPU; the paper-scale profiles
+  # (params/nuscenes.yaml, params/robotcar.yaml) set imagenet and stop with a message if the file is missing.
+  init: random
+  pretrained_path: null        # the local ImageNet file for init: imagenet (torchvision resnet18-f37072fd.pth,
+                               # downloaded once by you; see params/nuscenes.yaml); null for init: random
   min_depth: 0.1               # disp_to_depth range (the authors use 0.1-80)
   max_depth: 80.0              # disp_to_depth maximum (m)
   cost_volume_mode: dot        # dot (paper: dot product) | difference (Manydepth's L1 difference)
@@ -257,7 +264,8 @@ train:
   checkpoint_every: 100        # steps between resume states in .cache/train/ (also every epoch and on SIGTERM;
                                # a state is ~500 MB for the day model, so not every few steps)
 
-# Stage `train_day`: Manydepth with its mono teacher, self-supervised on daytime video.
+# Stage `train_day`: Manydepth with its mono teacher, self-supervised on daytime video. Its loss (paper Eq. 4,
+# Manydepth) sums the photometric terms and L_consist with weight 1 by definition; the weighted terms are below.
 train_day:
   epochs: 15                   # passes over the daytime training samples (15 x 48 steps on the nuScenes-like
                                # preset; chosen on daytime val: a 30-epoch run's val AbsRel was best at epoch 12,
@@ -296,7 +304,8 @@ prior:
   max_depth: 80.0              # d_max
   softness: 0.05               # a = softness * L (paper a = L/20; code L/2 nuScenes, L/10 RobotCar)
 
-# Stage `train_sa`: Synthetic Adaptation L_syn = w_d L_d + w_cv L_cv + w_T L_T (+ w_feat L_feat ablation).
+# Stage `train_sa`: Synthetic Adaptation L_syn = w_d L_d + w_cv L_cv + w_T L_T (+ w_feat L_feat ablation): the
+# paper's L_syn (Sec. 3.2) with alpha_1..3 = w_d, w_cv, w_T (supplementary Sec. 1: all 1.0, the sa-cv row).
 train_sa:
   epochs: 3                    # passes over the daytime training samples (each with its mix draw)
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
@@ -311,14 +320,18 @@ train_sa:
     window: 0.1                # share of the steps in one window (0 < window <= 0.5)
     loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
 
-# Stage `train_ra`: Real Adaptation L_real = w_cd L_cd + w_kl L_KL + w_cv L_cv + w_T L_T.
+# Stage `train_ra`: Real Adaptation L_real = alpha_1 L_cd + alpha_2 L_KL + alpha_3 L_cv + alpha_4 L_T (paper
+# Sec. 3.3; the alphas: supplementary material, Sec. 1 "Implementation Details": 1.0, 0.01, 1.0, 1.0).
 train_ra:
   epochs: 1                    # passes over the real training samples of all conditions
   init_from: sa-cv             # SA variant that initialises the student and serves as frozen Phi_syn
   beta: 1.0                    # C = exp(-beta |D_syn - D_day| / D_syn)
   epsilon: 1.0                 # W = C + epsilon
   denominator: paper           # paper (|D_syn-D_day|/D_syn in depth) | code (divides by D_day: disparity form)
+  cd_weight: 1.0               # alpha_1, weight of the reweighted pseudo-label loss L_cd (paper 1.0)
   kl_weight: 0.01              # alpha_2 (paper 0.01; code 0.001 nuScenes)
+  cv_weight: 1.0               # alpha_3, weight of the cost-volume distillation L_cv against Phi_syn (paper 1.0)
+  pose_weight: 1.0             # alpha_4, weight of the pose distillation L_T (rotation + translation; paper 1.0)
   kl_direction: paper          # paper KL(P_adv||P_day) | code KL(P_day||P_adv)/N (F.kl_div 'mean')
   # Student BatchNorm: train (default, as the authors' code: Manydepth's set_train, so batch statistics and
   # running statistics re-estimated on real images) | frozen (eval-mode BN keeps the SA model's statistics;

@@ -46,6 +46,14 @@ pair:
   translator: external         # md4all's ForkGAN day->night / day->rain translations, as the paper
   external_root: translated    # <root>/trainval/translated/{night,rain}/{samples,sweeps}/CAM_FRONT/...
 model:
+  # The paper initialises the ResNet-18 encoders from ImageNet. The file is torchvision's published weights
+  # (https://download.pytorch.org/models/resnet18-f37072fd.pth, ResNet18_Weights.IMAGENET1K_V1), which this
+  # project never downloads: fetch it once yourself and put it at pretrained_path, e.g.
+  #   python -c "import torchvision; torchvision.models.resnet18(weights='IMAGENET1K_V1')"
+  #   cp ~/.cache/torch/hub/checkpoints/resnet18-f37072fd.pth data/external/imagenet/
+  # Without it `syn2real params check` and the first training stage stop and say so (or set init: random).
+  init: imagenet
+  pretrained_path: data/external/imagenet/resnet18-f37072fd.pth
   num_depth_bins: 128          # cost-volume bins (the authors' released nuScenes encoder has 128)
   hl_num_bins: 64              # high-level volume bins distilled by L_cv (authors' code: 64)
 train:

@@ -32,6 +32,9 @@ pair:
   external_root: translated    # <root>/translated/night/<scene>/stereo/left/<ts>.png (pre-cropped)
   conditions: [night]          # RobotCar has no rain: md4all translates day -> night only
 model:
+  # ImageNet ResNet-18 encoders, as the paper: where the file comes from is in params/nuscenes.yaml.
+  init: imagenet
+  pretrained_path: data/external/imagenet/resnet18-f37072fd.pth
   num_depth_bins: 96           # paper: 96 cost-volume bins on RobotCar
   hl_num_bins: 64              # high-level volume bins distilled by L_cv (authors' code: 64)
 train:

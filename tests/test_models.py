@@ -27,8 +27,8 @@ H, W = 64, 96
 
 
 def _params(**kw) -> ModelParams:
-    base = dict(num_layers=18, pretrained_path=None, cost_volume_mode="dot", min_depth=0.1, max_depth=80.0,
-                num_depth_bins=8, min_depth_bin=3.5, max_depth_bin=80.0, hl_num_bins=4)
+    base = dict(num_layers=18, init="random", pretrained_path=None, cost_volume_mode="dot", min_depth=0.1,
+                max_depth=80.0, num_depth_bins=8, min_depth_bin=3.5, max_depth_bin=80.0, hl_num_bins=4)
     return ModelParams(**{**base, **kw})
 
 
@@ -208,6 +208,22 @@ def test_pretrained_conv1_duplicated_and_halved(tmp_path):
         torch.testing.assert_close(pose(torch.cat([x, x], 1))[-1], mono(x)[-1], atol=1e-4, rtol=1e-4)
     with pytest.raises(UserError, match="never downloaded"):
         ResnetEncoder(18, 1, str(tmp_path / "absent.pth"))
+
+
+def test_model_init_imagenet_reads_the_file_random_does_not(tmp_path):
+    """`model.init: imagenet` starts every encoder from the file; a missing file says where torchvision has it."""
+    torch.manual_seed(7)
+    ref = ResnetEncoder(18).encoder
+    torch.save(ref.state_dict(), tmp_path / "resnet18.pth")
+    m = build_model(_params(init="imagenet", pretrained_path=str(tmp_path / "resnet18.pth")), H, W, with_mono=True)
+    torch.testing.assert_close(m.mono_encoder.encoder.conv1.weight, ref.conv1.weight)
+    torch.testing.assert_close(m.pose_encoder.encoder.layer4[1].conv2.weight, ref.layer4[1].conv2.weight)
+    torch.manual_seed(7)  # the same seed, random init: the file is not read
+    r = build_model(_params(), H, W, with_mono=True)
+    assert not torch.equal(r.mono_encoder.encoder.conv1.weight, ref.conv1.weight)
+    with pytest.raises(UserError, match=r"model.init is 'imagenet' but model.pretrained_path '.*absent.pth' does "
+                                        r"not exist; it is torchvision's published ImageNet ResNet-18 weights"):
+        build_model(_params(init="imagenet", pretrained_path=str(tmp_path / "absent.pth")), H, W, with_mono=False)
 
 
 def test_bf16_autocast_channels_last_close_to_fp32():

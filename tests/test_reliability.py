@@ -151,17 +151,18 @@ def ran_stages(log: str) -> list[str]:
 
 @pytest.mark.slow
 def test_dvc_repro_after_a_failure_reruns_only_the_failed_stage_and_what_follows(tiny_repo):
-    """train_day fails (model.pretrained_path names a file that is not there); generate and split succeed
+    """train_day fails (model.init: imagenet names a file that is not there); generate and split succeed
     and are recorded. After the fix only train_day and the evaluation after it run."""
     target = "evaluate@nuscenes-nuscenes-day-mono"
-    run(["syn2real", "params", "use", "--set", "model.pretrained_path=imagenet/resnet18.pth"], tiny_repo)
+    run(["syn2real", "params", "use", "--set", "model.init=imagenet",
+         "--set", "model.pretrained_path=imagenet/resnet18.pth"], tiny_repo)
     log = run(["dvc", "repro", target], tiny_repo, ok=False)
     assert ran_stages(log) == ["generate@nuscenes", "split@nuscenes", "train_day@nuscenes"], log
-    assert "model.pretrained_path 'imagenet/resnet18.pth' does not exist" in log
+    assert "model.init is 'imagenet' but model.pretrained_path 'imagenet/resnet18.pth' does not exist" in log
     assert not (tiny_repo / "models").exists()  # nothing half-written under the failed stage's output
     lock = (tiny_repo / "dvc.lock").read_text()
     assert "generate@nuscenes:" in lock and "split@nuscenes:" in lock and "train_day@nuscenes:" not in lock
-    run(["syn2real", "params", "use", "--set", "model.pretrained_path=null"], tiny_repo)
+    run(["syn2real", "params", "use", "--set", "model.init=random", "--set", "model.pretrained_path=null"], tiny_repo)
     log = run(["dvc", "repro", target], tiny_repo)
     assert ran_stages(log) == ["train_day@nuscenes", target], log
     assert (tiny_repo / "reports/metrics/nuscenes/nuscenes-day-mono.json").is_file()

@@ -13,14 +13,15 @@ from syn2real.train.objectives.ra import RAObjective
 from syn2real.train.objectives.sa import SAObjective
 
 H, W = 64, 96
-MODEL = ModelParams(num_layers=18, pretrained_path=None, cost_volume_mode="dot", min_depth=0.1, max_depth=80.0,
-                    num_depth_bins=8, min_depth_bin=3.5, max_depth_bin=80.0, hl_num_bins=4)
+MODEL = ModelParams(num_layers=18, init="random", pretrained_path=None, cost_volume_mode="dot", min_depth=0.1,
+                    max_depth=80.0, num_depth_bins=8, min_depth_bin=3.5, max_depth_bin=80.0, hl_num_bins=4)
 DAY = TrainDayParams(consistency=True, warp_pose="predicted", pose_gt_weight=1.0, init_depth=None, epochs=1, lr=1e-4,
                      ssim_weight=0.85, smoothness_weight=1e-3, velocity_weight=0.02, freeze_teacher_epoch=1,
                      static_camera_p=0.25, zero_pose_p=0.25,
                      convergence=DayConvergenceParams(window=0.1, loss_tol=0.02, val_tol=0.02, val_every=1))
 RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", batch_norm="train", epochs=1, beta=1.0, epsilon=1.0,
-                   kl_weight=0.01, gan_weight=0.01, static_camera_p=0.25, zero_pose_p=0.25, variants={},
+                   cd_weight=1.0, kl_weight=0.01, cv_weight=1.0, pose_weight=1.0, gan_weight=0.01,
+                   static_camera_p=0.25, zero_pose_p=0.25, variants={},
                    convergence=ConvergenceParams(window=0.1, loss_tol=0.02))
 PRIOR = PriorParams(num_bins=10, min_depth=3.5, max_depth=80.0, softness=0.05)
 STUDENT = ("encoder", "depth", "pose_encoder", "pose")
@@ -265,3 +266,21 @@ def test_ground_truth_poses_are_mirrored_for_flipped_samples():
     torch.testing.assert_close(out[0], T)
     assert out[1][0, 3] == -0.3 and out[1][2, 3] == -1.0          # lateral motion mirrored, forward kept
     assert torch.isclose(out[1][0, 2], -T[0, 2]) and torch.isclose(out[1][2, 0], -T[2, 0])  # yaw mirrored
+
+
+def test_ra_alphas_are_read_from_params():
+    """train_ra.cd_weight, cv_weight and pose_weight scale L_cd, L_cv and L_T (the paper's alpha_1, 3, 4)."""
+    import dataclasses
+
+    def terms(p: TrainRAParams) -> dict:
+        obj = RAObjective(_model(2), _model(1), _model(0), p, RAVariant(reweight=True, prior="none"), prior=PRIOR,
+                          dist_day=None, num_scales=4, cv_edge_mask="fixed", static_camera_p=0.0, zero_pose_p=0.0,
+                          height=H, width=W, lr=1e-3)
+        obj.train_mode()
+        with torch.no_grad():
+            return obj.step(_batch(("night",)))
+
+    base, scaled = terms(RA), terms(dataclasses.replace(RA, cd_weight=2.0, cv_weight=3.0, pose_weight=0.5))
+    for name, factor in (("cd", 2.0), ("cv", 3.0), ("rot", 0.5), ("trans", 0.5)):
+        assert base[name].item() > 0, name
+        assert scaled[name].item() == pytest.approx(factor * base[name].item(), rel=1e-5), name

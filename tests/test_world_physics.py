@@ -123,7 +123,7 @@ def test_bad_base_physics_names_its_key(tmp_path):
     raw = yaml.safe_load((ROOT / "params.yaml").read_text())
     raw["world"]["physics"]["rain"]["streak_opacity"] = [0.2, 1.5]
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(raw))
-    with pytest.raises(ParamsError, match=r"'world\.physics\.rain\.streak_opacity'"):
+    with pytest.raises(ParamsError, match=r"'world\.physics\.rain\.streak_opacity\[1\]' = 1\.5 is out of range"):
         load_params(tmp_path / "p.yaml")
 
 

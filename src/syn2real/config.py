@@ -1,154 +1,218 @@
-"""`params.yaml` as frozen, typed dataclasses.
+"""`params.yaml` as frozen, typed pydantic dataclasses.
 
-Every section of `params.yaml` maps to one dataclass below. Parsing is strict: an unknown key, a missing key,
-a wrong type or an out-of-range value raises :class:`ParamsError` naming the dotted key and what is allowed,
-before any stage does work. Defaults live in `params.yaml` only; the dataclasses carry types and ranges.
+Every section of `params.yaml` maps to one dataclass below, and :class:`Params` holds them all. pydantic does
+the parsing (`extra="forbid"`, `frozen=True`, strict scalar types, `Field(ge=..., gt=...)` bounds, no inf/nan);
+this module only turns its errors into the project's one-paragraph messages (dotted key, did-you-mean, the
+bound that was violated) and adds the rules that span keys (:func:`_cross_checks`). Defaults live in
+`params.yaml` only; the dataclasses carry types and ranges. The JSON schema that Snakemake's `validate()`
+reads is rendered from the same models (:func:`params_schema`, `syn2real params schema`).
 
-Range and choice constraints are declared with :func:`spec` in the field metadata::
-
-    lr: float = spec(gt=0)
+    lr: Positive                      # a finite float > 0
     mode: Literal["dot", "difference"]
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import functools
 import types
 import typing
 from pathlib import Path
-from typing import Any, Literal, Mapping
+from typing import Annotated, Any, Literal, Mapping, TypeVar
 
+import pydantic
 import yaml
+from pydantic import AfterValidator, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
 
 from syn2real.errors import UserError
 
-DATASETS = ("nuscenes", "robotcar", "drivingstereo")
-CONDITIONS = ("day", "night", "rain", "fog")
+Dataset = Literal["nuscenes", "robotcar", "drivingstereo"]
+Condition = Literal["day", "night", "rain", "fog"]
+Adverse = Literal["night", "rain", "fog"]
+Translated = Literal["night", "rain"]   # what the `pair` translators make (syn2real.augment.CONDITIONS)
+Frames = Literal["single", "multi", "mono"]
+Split = Literal["train", "val", "test"]
+DATASETS: tuple[str, ...] = typing.get_args(Dataset)
+CONDITIONS: tuple[str, ...] = typing.get_args(Condition)
+TRANSLATED: tuple[str, ...] = typing.get_args(Translated)
+# ResNet downsamples 5 times and the decoder reflect-pads the 1/32 map: inputs are multiples of 32, >= 64.
+NETWORK_MULTIPLE, NETWORK_MIN_SIDE = 32, 64
+# Run, variant and evaluation names become DVC stage names, Snakemake wildcards and paths.
+NAME_PATTERN = r"^[a-z0-9][a-z0-9_-]*$"
+SCHEMA_PATH = Path("workflow/schemas/params.schema.json")
+IMAGENET_FILES = {18: "resnet18-f37072fd.pth", 50: "resnet50-0676ba61.pth"}  # torchvision IMAGENET1K_V1
+IMAGENET_URL = "https://download.pytorch.org/models/"
 
 
 class ParamsError(UserError, ValueError):
     """A params file is missing, unreadable, or has a bad key or value."""
 
 
-def spec(*, ge: float | None = None, gt: float | None = None, le: float | None = None,
-         lt: float | None = None) -> Any:
-    """A dataclass field with numeric bounds (checked at parse time)."""
-    return dataclasses.field(metadata={"ge": ge, "gt": gt, "le": le, "lt": lt})
+# ----------------------------------------------------------------------------------------------------------
+# Value types (strict: YAML `"8"`, `true` or `8.5` is not an int; every float finite)
+
+T = TypeVar("T")
+Int, Float, Bool, Str = StrictInt, StrictFloat, StrictBool, StrictStr
+Positive = Annotated[Float, Field(gt=0)]
+NonNegative = Annotated[Float, Field(ge=0)]
+Share = Annotated[Float, Field(ge=0, le=1)]      # a probability or a share
+Count = Annotated[Int, Field(ge=1)]
+NonNegInt = Annotated[Int, Field(ge=0)]
+Name = Annotated[Str, Field(pattern=NAME_PATTERN)]
+NetworkSide = Annotated[Int, Field(ge=NETWORK_MIN_SIDE, multiple_of=NETWORK_MULTIPLE)]
+
+
+def _distinct(items: tuple) -> tuple:
+    repeated = sorted({x for x in items if items.count(x) > 1}, key=str)
+    if repeated:
+        raise ValueError(f"it lists {repeated} more than once; name each entry once")
+    return items
+
+
+def _ordered(pair: tuple) -> tuple:
+    if pair[0] > pair[1]:
+        raise ValueError("the first entry must not be above the second")
+    return pair
+
+
+NonEmpty = Annotated[tuple[T, ...], Field(min_length=1), AfterValidator(_distinct)]  # a list a stage iterates
+Triple = Annotated[tuple[NonNegative, ...], Field(min_length=3, max_length=3)]        # RGB
+Range = Annotated[tuple[T, ...], Field(min_length=2, max_length=2), AfterValidator(_ordered)]  # [low, high]
+
+_CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+def section(cls: type) -> type:
+    """`cls` as a frozen pydantic dataclass whose construction (also `dataclasses.replace`) raises
+    :class:`ParamsError` with the project's message instead of pydantic's."""
+    cls = pydantic.dataclasses.dataclass(frozen=True, config=_CONFIG)(cls)
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def checked_init(self: Any, *args: Any, **kwargs: Any) -> None:
+        try:
+            init(self, *args, **kwargs)
+        except pydantic.ValidationError as err:
+            raise params_error(err, type(self), type(self).__name__) from None
+
+    cls.__init__ = checked_init
+    return cls
 
 
 # ----------------------------------------------------------------------------------------------------------
 # Sections
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class RunSpec:
-    dataset: Literal["nuscenes", "robotcar", "drivingstereo"]
-    variant: str
+    dataset: Dataset
+    variant: Name
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class EvalSpec:
-    test: Literal["nuscenes", "robotcar", "drivingstereo"]
-    split: Literal["train", "val", "test"]
-    models: Literal["nuscenes", "robotcar", "drivingstereo"]
-    run: str
-    frames: Literal["single", "multi", "mono"]
+    test: Dataset
+    split: Split
+    models: Dataset
+    run: Name
+    frames: Frames
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ReplicateParams:
     """Seed replicates of the adaptation chain (stages *_seed) from the one day model; `seeds` empty: none."""
-    seeds: tuple[int, ...]
-    datasets: tuple[str, ...]
-    sa_variants: tuple[str, ...]
-    ra_variants: tuple[str, ...]
-    runs: tuple[str, ...]
-    frames: tuple[Literal["single", "multi", "mono"], ...]
+    seeds: tuple[Int, ...]
+    datasets: tuple[Str, ...]
+    sa_variants: tuple[Str, ...]
+    ra_variants: tuple[Str, ...]
+    runs: tuple[Str, ...]
+    frames: tuple[Frames, ...]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class DagParams:
-    train_datasets: tuple[str, ...]
-    datasets: tuple[str, ...]
-    sa_runs: dict[str, RunSpec]
-    ra_runs: dict[str, RunSpec]
-    evals: dict[str, EvalSpec]
-    baselines: dict[str, str]
+    train_datasets: NonEmpty[Dataset]
+    datasets: NonEmpty[Dataset]
+    sa_runs: dict[Name, RunSpec]
+    ra_runs: dict[Name, RunSpec]
+    evals: dict[Name, EvalSpec]
+    baselines: dict[Dataset, Split]
     replicates: ReplicateParams
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class PresetParams:
     style: Literal["boulevard", "terrace", "highway"]
-    scenes: int = spec(ge=1)
-    frames_per_scene: int = spec(ge=3)
-    height: int = spec(ge=16)
-    width: int = spec(ge=16)
-    hfov_deg: float = spec(gt=10, lt=170)
-    camera_height: float = spec(gt=0)
-    speed_mps: float = spec(ge=0)
-    stop_prob: float = spec(ge=0, le=1)
-    lidar_beams: int = spec(ge=1)
-    conditions: dict[str, float]
-    physics: dict[str, dict[str, Any]]  # partial override of world.physics ({condition: {knob: value}})
+    scenes: Count
+    frames_per_scene: Annotated[Int, Field(ge=3)]
+    height: Annotated[Int, Field(ge=16)]
+    width: Annotated[Int, Field(ge=16)]
+    hfov_deg: Annotated[Float, Field(gt=10, lt=170)]
+    camera_height: Positive
+    speed_mps: NonNegative
+    stop_prob: Share
+    lidar_beams: Count
+    conditions: dict[Condition, Share]
+    physics: dict[str, Any]  # partial override of world.physics ({condition: {knob: value}}), see merge_physics
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ConditionPhysics:
     """Knobs every condition has: sky light and camera (meanings and units: `world.physics` in params.yaml)."""
 
-    ambient: tuple[float, ...]
-    exposure: float = spec(gt=0)
-    gain: float = spec(gt=0)
-    shot_noise: float = spec(ge=0)
-    read_noise: float = spec(ge=0)
-    glare: float = spec(ge=0)
+    ambient: Triple
+    exposure: Positive
+    gain: Positive
+    shot_noise: NonNegative
+    read_noise: NonNegative
+    glare: NonNegative
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class DayPhysics(ConditionPhysics):
-    sun: float = spec(ge=0)
+    sun: NonNegative
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class NightPhysics(ConditionPhysics):
-    city_lights: float = spec(ge=0)
-    lamp_lumens: float = spec(ge=0)
-    vehicle_lights: float = spec(ge=0)
-    headlights: float = spec(ge=0)
-    headlight_width: float = spec(gt=0)
-    headlight_cutoff: float = spec(ge=-0.5, le=0.5)
+    city_lights: NonNegative
+    lamp_lumens: NonNegative
+    vehicle_lights: NonNegative
+    headlights: NonNegative
+    headlight_width: Positive
+    headlight_cutoff: Annotated[Float, Field(ge=-0.5, le=0.5)]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class FogPhysics(ConditionPhysics):
-    vehicle_lights: float = spec(ge=0)
-    haze: float = spec(ge=0)
-    visibility: tuple[float, ...]
-    airlight: float = spec(ge=0)
-    veil: float = spec(ge=0)
+    vehicle_lights: NonNegative
+    haze: NonNegative
+    visibility: Range[Positive]
+    airlight: NonNegative
+    veil: NonNegative
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class RainPhysics(ConditionPhysics):
-    sun: float = spec(ge=0)
-    vehicle_lights: float = spec(ge=0)
-    haze: float = spec(ge=0)
-    visibility: tuple[float, ...]
-    airlight: float = spec(ge=0)
-    wet_road_albedo: float = spec(ge=0, le=1)
-    wet_albedo: float = spec(ge=0, le=1)
-    reflectance: float = spec(ge=0)
-    puddles: float = spec(ge=0)
-    streak_density: float = spec(ge=0)
-    streak_length: tuple[float, ...]
-    streak_opacity: tuple[float, ...]
-    streak_brightness: float = spec(ge=0)
-    droplets: tuple[int, ...]
-    droplet_size: tuple[float, ...]
+    sun: NonNegative
+    vehicle_lights: NonNegative
+    haze: NonNegative
+    visibility: Range[Positive]
+    airlight: NonNegative
+    wet_road_albedo: Share
+    wet_albedo: Share
+    reflectance: NonNegative
+    puddles: NonNegative
+    streak_density: NonNegative
+    streak_length: Range[NonNegative]
+    streak_opacity: Range[Share]
+    streak_brightness: NonNegative
+    droplets: Range[NonNegInt]
+    droplet_size: Range[NonNegative]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class PhysicsParams:
     """`world.physics`: one set of knobs per condition (`syn2real.world.conditions.Physics` renders them)."""
 
@@ -156,27 +220,6 @@ class PhysicsParams:
     night: NightPhysics
     rain: RainPhysics
     fog: FogPhysics
-
-
-# Tuple-valued physics knobs: (length, smallest allowed entry, entries must not decrease).
-_PHYSICS_TUPLES = {"ambient": (3, 0.0, False), "visibility": (2, 1e-6, True), "streak_length": (2, 0.0, True),
-                   "streak_opacity": (2, 0.0, True), "droplets": (2, 0, True), "droplet_size": (2, 0.0, True)}
-
-
-def _check_physics(physics: PhysicsParams, key: str) -> None:
-    """Lengths and ranges of the tuple-valued knobs (the scalar ones are checked by their `spec`)."""
-    for cond in CONDITIONS:
-        knobs = getattr(physics, cond)
-        for name, (length, low, ordered) in _PHYSICS_TUPLES.items():
-            value = getattr(knobs, name, None)
-            if value is None:
-                continue
-            if len(value) != length or min(value) < low or (ordered and list(value) != sorted(value)):
-                shape = f"{length} numbers >= {low}" + (", the first not above the second" if ordered else "")
-                raise ParamsError(f"params key '{key}.{cond}.{name}' = {list(value)} is invalid: it must be {shape}.")
-    if physics.rain.streak_opacity[1] > 1:
-        raise ParamsError(f"params key '{key}.rain.streak_opacity' = {list(physics.rain.streak_opacity)} is out "
-                          f"of range: opacities are at most 1.")
 
 
 def merge_physics(base: PhysicsParams, override: Mapping[str, Any], key: str) -> PhysicsParams:
@@ -192,21 +235,18 @@ def merge_physics(base: PhysicsParams, override: Mapping[str, Any], key: str) ->
         if not isinstance(extra, Mapping):
             raise ParamsError(f"params key '{key}.{cond}' must be a mapping of knobs, got {type(extra).__name__}.")
         raw[cond] = {**dataclasses.asdict(getattr(base, cond)), **extra}
-    merged = parse_dataclass(PhysicsParams, raw, key)
-    _check_physics(merged, key)
-    return merged
+    return parse_dataclass(PhysicsParams, raw, key)
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class WorldParams:
-    seed: int
-    fps: float = spec(gt=0)
-    oracle_frames: int = spec(ge=0)
+    seed: Int
+    fps: Positive
+    oracle_frames: NonNegInt
     physics: PhysicsParams
-    presets: dict[str, PresetParams]
+    presets: dict[Dataset, PresetParams]
 
     def __post_init__(self) -> None:
-        _check_physics(self.physics, "world.physics")
         for name in self.presets:
             self.physics_for(name)  # a bad preset override fails when the file is read, naming its key
 
@@ -215,76 +255,83 @@ class WorldParams:
         return merge_physics(self.physics, self.presets[preset].physics, f"world.presets.{preset}.physics")
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class SplitFractions:
-    train: float = spec(ge=0, le=1)
-    val: float = spec(ge=0, le=1)
-    test: float = spec(ge=0, le=1)
+    train: Share
+    val: Share
+    test: Share
+
+    def __post_init__(self) -> None:
+        total = self.train + self.val + self.test
+        if abs(total - 1) > 1e-6:  # a remainder would silently drop (or double-count) scenes
+            raise ValueError(f"train + val + test = {total:g}; the shares of one dataset must sum to 1 "
+                             f"(within 1e-6)")
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class SplitParams:
-    seed: int
-    min_speed_mps: float = spec(ge=0)
-    fractions: dict[str, SplitFractions]
+    seed: Int
+    min_speed_mps: NonNegative
+    fractions: dict[Dataset, SplitFractions]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class DataParams:
     source: Literal["procedural", "real"]
-    roots: dict[str, str]
-    height: int = spec(ge=16)
-    width: int = spec(ge=16)
-    num_scales: int = spec(ge=1, le=4)
-    jitter_p: float = spec(ge=0, le=1)
-    brightness: float = spec(ge=0)
-    contrast: float = spec(ge=0)
-    saturation: float = spec(ge=0)
-    hue: float = spec(ge=0, le=0.5)
-    flip_p: float = spec(ge=0, le=1)
+    roots: dict[Dataset, Str]
+    height: NetworkSide
+    width: NetworkSide
+    num_scales: Annotated[Int, Field(ge=1, le=4)]
+    jitter_p: Share
+    brightness: NonNegative
+    contrast: NonNegative
+    saturation: NonNegative
+    hue: Annotated[Float, Field(ge=0, le=0.5)]
+    flip_p: Share
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class PairParams:
     translator: Literal["classical", "learned", "external"]
-    seed: int
-    conditions: tuple[str, ...]
-    external_root: str
-    learned_epochs: int = spec(ge=1)
-    learned_size: int = spec(ge=16)
+    seed: Int
+    conditions: NonEmpty[Translated]
+    external_root: Str
+    learned_epochs: Count
+    learned_size: Annotated[Int, Field(ge=16)]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ModelParams:
     num_layers: Literal[18, 50]
-    pretrained_path: str | None
+    init: Literal["imagenet", "random"]
+    pretrained_path: Str | None
     cost_volume_mode: Literal["dot", "difference"]
-    min_depth: float = spec(gt=0)
-    max_depth: float = spec(gt=0)
-    num_depth_bins: int = spec(ge=2)
-    min_depth_bin: float = spec(gt=0)
-    max_depth_bin: float = spec(gt=0)
-    hl_num_bins: int = spec(ge=2)
+    min_depth: Positive
+    max_depth: Positive
+    num_depth_bins: Annotated[Int, Field(ge=2)]
+    min_depth_bin: Positive
+    max_depth_bin: Positive
+    hl_num_bins: Annotated[Int, Field(ge=2)]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class TrainParams:
-    seed: int
+    seed: Int
     precision: Literal["fp32", "bf16", "fp16"]
-    channels_last: bool
-    compile: bool
-    compile_losses: bool
-    batch_size: int = spec(ge=1)
-    devices: int = spec(ge=1)
-    num_workers: int = spec(ge=0)
-    lr: float = spec(gt=0)
-    step_size: int = spec(ge=1)
-    gamma: float = spec(gt=0, le=1)
-    log_every: int = spec(ge=1)
-    checkpoint_every: int = spec(ge=1)
+    channels_last: Bool
+    compile: Bool
+    compile_losses: Bool
+    batch_size: Count
+    devices: Count
+    num_workers: NonNegInt
+    lr: Positive
+    step_size: Count
+    gamma: Annotated[Float, Field(gt=0, le=1)]
+    log_every: Count
+    checkpoint_every: Count
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ConvergenceParams:
     """A training stage's convergence criterion (`syn2real.train.convergence`).
 
@@ -293,11 +340,11 @@ class ConvergenceParams:
             within `loss_tol` (relative) of its mean over the window before.
         loss_tol: relative tolerance of that loss plateau check.
     """
-    window: float = spec(gt=0, le=0.5)
-    loss_tol: float = spec(gt=0)
+    window: Annotated[Float, Field(gt=0, le=0.5)]
+    loss_tol: Positive
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class DayConvergenceParams(ConvergenceParams):
     """The day model's criterion: the loss plateau and the day AbsRel on the val split.
 
@@ -305,123 +352,127 @@ class DayConvergenceParams(ConvergenceParams):
         val_tol: converged only if the relative AbsRel improvement between the last two measurements is below.
         val_every: epochs between val measurements (the last epoch is always measured).
     """
-    val_tol: float = spec(gt=0)
-    val_every: int = spec(ge=1)
+    val_tol: Positive
+    val_every: Count
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class TrainDayParams:
-    consistency: bool
+    consistency: Bool
     warp_pose: Literal["predicted", "ground_truth"]
-    pose_gt_weight: float = spec(ge=0)
-    init_depth: float | None = spec(gt=0)
-    epochs: int = spec(ge=1)
-    lr: float = spec(gt=0)
-    ssim_weight: float = spec(ge=0, le=1)
-    smoothness_weight: float = spec(ge=0)
-    velocity_weight: float = spec(ge=0)
-    freeze_teacher_epoch: int = spec(ge=0)
-    static_camera_p: float = spec(ge=0, le=1)
-    zero_pose_p: float = spec(ge=0, le=1)
+    pose_gt_weight: NonNegative
+    init_depth: Positive | None
+    epochs: Count
+    lr: Positive
+    ssim_weight: Share
+    smoothness_weight: NonNegative
+    velocity_weight: NonNegative
+    freeze_teacher_epoch: NonNegInt
+    static_camera_p: Share
+    zero_pose_p: Share
     convergence: DayConvergenceParams
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class PriorParams:
-    num_bins: int = spec(ge=2)
-    min_depth: float = spec(gt=0)
-    max_depth: float = spec(gt=0)
-    softness: float = spec(gt=0)
+    num_bins: Annotated[Int, Field(ge=2)]
+    min_depth: Positive
+    max_depth: Positive
+    softness: Positive
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class SAVariant:
-    w_d: float = spec(ge=0)
-    w_cv: float = spec(ge=0)
-    w_T: float = spec(ge=0)
-    w_feat: float = spec(ge=0)
+    w_d: NonNegative
+    w_cv: NonNegative
+    w_T: NonNegative
+    w_feat: NonNegative
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class TrainSAParams:
     cv_edge_mask: Literal["fixed", "official"]
-    epochs: int = spec(ge=1)
-    static_camera_p: float = spec(ge=0, le=1)
-    zero_pose_p: float = spec(ge=0, le=1)
-    mix: dict[str, float]
-    variants: dict[str, SAVariant]
+    epochs: Count
+    static_camera_p: Share
+    zero_pose_p: Share
+    mix: dict[Literal["day", "night", "rain"], Share]
+    variants: dict[Name, SAVariant]
     convergence: ConvergenceParams
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class RAVariant:
-    reweight: bool
+    reweight: Bool
     prior: Literal["none", "kl", "gan"]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class TrainRAParams:
-    init_from: str
+    """`train_ra`: L_real = cd_weight L_cd + kl_weight L_KL (or gan_weight L_GAN) + cv_weight L_cv + pose_weight L_T."""
+    init_from: Name
     denominator: Literal["paper", "code"]
     kl_direction: Literal["paper", "code"]
     batch_norm: Literal["train", "frozen"]
-    epochs: int = spec(ge=1)
-    beta: float = spec(ge=0)
-    epsilon: float = spec(ge=0)
-    kl_weight: float = spec(ge=0)
-    gan_weight: float = spec(ge=0)
-    static_camera_p: float = spec(ge=0, le=1)
-    zero_pose_p: float = spec(ge=0, le=1)
-    variants: dict[str, RAVariant]
+    epochs: Count
+    beta: NonNegative
+    epsilon: NonNegative
+    cd_weight: NonNegative
+    kl_weight: NonNegative
+    cv_weight: NonNegative
+    pose_weight: NonNegative
+    gan_weight: NonNegative
+    static_camera_p: Share
+    zero_pose_p: Share
+    variants: dict[Name, RAVariant]
     convergence: ConvergenceParams
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class EvaluateParams:
-    protocols: dict[str, Literal["md4all", "weatherdepth"]]
+    protocols: dict[Dataset, Literal["md4all", "weatherdepth"]]
     precision: Literal["fp32", "bf16"]
-    channels_last: bool
-    min_depth: float = spec(gt=0)
-    caps: dict[str, float]
-    clamp_max: float = spec(gt=0)
-    batch_size: int = spec(ge=1)
-    num_workers: int = spec(ge=0)
-    figure_samples: int = spec(ge=0)
+    channels_last: Bool
+    min_depth: Positive
+    caps: dict[Dataset, Positive]
+    clamp_max: Positive
+    batch_size: Count
+    num_workers: NonNegInt
+    figure_samples: NonNegInt
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class TablesParams:
-    bootstrap_resamples: int = spec(ge=100)
+    bootstrap_resamples: Annotated[Int, Field(ge=100)]
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class RatioTarget:
     """An adverse / day error ratio of one evaluation: met within `target` +- `tolerance`, or at `at_least`."""
 
-    evaluation: str                     # a key of dag.evals (its metrics JSON is read)
-    condition: Literal["night", "rain", "fog"]
+    evaluation: Str                     # a key of dag.evals (its metrics JSON is read)
+    condition: Adverse
     metric: Literal["abs_rel", "sq_rel", "rmse", "rmse_log"]
-    paper: float | None                 # the paper's ratio (real data)
-    target: float | None
-    tolerance: float | None = spec(ge=0)
-    at_least: float | None
+    paper: Float | None                 # the paper's ratio (real data)
+    target: Float | None
+    tolerance: NonNegative | None
+    at_least: Float | None
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class GapTarget:
     """The SA model's synthetic-vs-real AbsRel gap (%) on the paired oracle (`figures` stage, gap.json)."""
 
-    dataset: Literal["nuscenes", "robotcar", "drivingstereo"]
-    condition: Literal["night", "rain", "fog"]
-    paper: float | None                 # the paper's gap (%)
-    at_least: float                     # smallest gap (%) that meets the target
-    min_frames: int = spec(ge=1)        # fewest paired oracle frames it must be measured on
+    dataset: Dataset
+    condition: Adverse
+    paper: Float | None                 # the paper's gap (%)
+    at_least: Float                     # smallest gap (%) that meets the target
+    min_frames: Count                   # fewest paired oracle frames it must be measured on
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class CalibrationParams:
-    ratios: dict[str, RatioTarget]
-    gaps: dict[str, GapTarget]
+    ratios: dict[Str, RatioTarget]
+    gaps: dict[Str, GapTarget]
 
     def __post_init__(self) -> None:
         for name, r in self.ratios.items():
@@ -431,104 +482,315 @@ class CalibrationParams:
                                   f"tolerance={r.tolerance}, at_least={r.at_least}.")
 
 
-SECTIONS: dict[str, type] = {
-    "dag": DagParams,
-    "world": WorldParams,
-    "split": SplitParams,
-    "data": DataParams,
-    "pair": PairParams,
-    "model": ModelParams,
-    "train": TrainParams,
-    "train_day": TrainDayParams,
-    "prior": PriorParams,
-    "train_sa": TrainSAParams,
-    "train_ra": TrainRAParams,
-    "evaluate": EvaluateParams,
-    "tables": TablesParams,
-    "calibration": CalibrationParams,
-}
+@section
+class Params:
+    """The whole `params.yaml`: one attribute per section (also `params["train"]`)."""
+
+    dag: DagParams
+    world: WorldParams
+    split: SplitParams
+    data: DataParams
+    pair: PairParams
+    model: ModelParams
+    train: TrainParams
+    train_day: TrainDayParams
+    prior: PriorParams
+    train_sa: TrainSAParams
+    train_ra: TrainRAParams
+    evaluate: EvaluateParams
+    tables: TablesParams
+    calibration: CalibrationParams
+
+    def __post_init__(self) -> None:
+        _cross_checks(self)
+
+    def __getitem__(self, name: str) -> Any:
+        return getattr(self, name)
+
+    def sections(self) -> dict[str, Any]:
+        """{section name: section dataclass}, what :func:`load_params` returns."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+SECTIONS: dict[str, type] = typing.get_type_hints(Params)
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Parsing
+# pydantic's errors as the project's messages
+
+_TYPES = {"int_type": "int", "float_type": "a number", "bool_type": "true or false", "string_type": "a string",
+          "dict_type": "a mapping", "dataclass_type": "a mapping", "tuple_type": "a list", "list_type": "a list"}
+_BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="), "less_than": ("lt", "<"),
+           "less_than_equal": ("le", "<=")}
 
 
-def _type_name(tp: Any) -> str:
-    origin = typing.get_origin(tp)
-    if origin is Literal:
-        return " | ".join(repr(a) for a in typing.get_args(tp))
-    return getattr(tp, "__name__", str(tp))
+def _dotted(key: str, loc: tuple) -> str:
+    for part in loc:
+        key = f"{key}[{part}]" if isinstance(part, int) else f"{key}.{part}" if key else str(part)
+    return key
 
 
-def _check_bounds(value: float, meta: Mapping[str, Any], key: str) -> None:
-    checks = {"ge": (lambda v, b: v >= b, ">="), "gt": (lambda v, b: v > b, ">"),
-              "le": (lambda v, b: v <= b, "<="), "lt": (lambda v, b: v < b, "<")}
-    for name, (ok, sym) in checks.items():
-        bound = meta.get(name)
-        if bound is not None and not ok(value, bound):
-            raise ParamsError(f"params key '{key}' = {value!r} is out of range: it must be {sym} {bound}.")
+def _shown(value: Any) -> Any:
+    """The value as the user wrote it (a direct construction's arguments as a mapping)."""
+    return value.kwargs if type(value).__name__ == "ArgsKwargs" else value
 
 
-def _coerce(value: Any, tp: Any, key: str) -> Any:
-    """Check `value` against type `tp` (recursing into containers and dataclasses)."""
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin in (typing.Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        inner = [a for a in args if a is not type(None)]
-        return _coerce(value, inner[0], key)
-    if origin is Literal:
-        if value not in args:
-            raise ParamsError(f"params key '{key}' = {value!r} is not allowed; choose one of {_type_name(tp)}.")
-        return value
-    if dataclasses.is_dataclass(tp):
-        return parse_dataclass(tp, value, key)
-    if origin is dict:
-        if not isinstance(value, dict):
-            raise ParamsError(f"params key '{key}' must be a mapping, got {type(value).__name__}.")
-        return {str(k): _coerce(v, args[1], f"{key}.{k}") for k, v in value.items()}
-    if origin is tuple:
-        if not isinstance(value, (list, tuple)):
-            raise ParamsError(f"params key '{key}' must be a list, got {type(value).__name__}.")
-        return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-    if tp is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if tp is bool and not isinstance(value, bool):
-        raise ParamsError(f"params key '{key}' must be true or false, got {value!r}.")
-    if tp in (int, float) and isinstance(value, bool):
-        raise ParamsError(f"params key '{key}' must be a number, got {value!r}.")
-    if tp in (int, float, str) and not isinstance(value, tp):
-        raise ParamsError(f"params key '{key}' must be {tp.__name__}, got {value!r} ({type(value).__name__}).")
-    return value
+def _unwrap(tp: Any) -> Any:
+    while True:
+        origin = typing.get_origin(tp)
+        if origin is Annotated:
+            tp = typing.get_args(tp)[0]
+        elif origin in (typing.Union, types.UnionType):
+            tp = next(a for a in typing.get_args(tp) if a is not type(None))
+        else:
+            return tp
+
+
+def _fields_at(root: type, loc: tuple) -> list[str]:
+    """Field names of the dataclass reached from `root` along `loc` ([] if it is no dataclass)."""
+    tp = root
+    for part in loc:
+        tp = _unwrap(tp)
+        if dataclasses.is_dataclass(tp):
+            tp = typing.get_type_hints(tp)[part]
+        elif typing.get_origin(tp) in (dict, tuple):
+            tp = typing.get_args(tp)[-1 if typing.get_origin(tp) is dict else 0]
+    tp = _unwrap(tp)
+    return [f.name for f in dataclasses.fields(tp)] if dataclasses.is_dataclass(tp) else []
+
+
+def _unknown(root: type, key: str, parent: tuple, names: list[str]) -> str:
+    fields, where = _fields_at(root, parent), _dotted(key, parent)
+    hints = []
+    for name in names:
+        close = difflib.get_close_matches(name, fields, n=1)
+        full = _dotted(key, (*parent, name))
+        hints.append(f"'{full}'" + (f" (did you mean '{_dotted(key, (*parent, close[0]))}'?)" if close else ""))
+    if not where:
+        return f"unknown params section(s) {', '.join(hints)}; allowed: {sorted(fields)}."
+    return f"unknown params key {', '.join(hints)}; allowed keys in '{where}': {', '.join(sorted(fields))}."
+
+
+def _missing(key: str, parent: tuple, names: list[str]) -> str:
+    where = _dotted(key, parent)
+    listed = ", ".join(repr(n) for n in names)
+    return (f"params section '{where}' lacks {listed}" if where else f"the params file lacks section(s) {listed}") \
+        + "; add them to params.yaml (see the comments there)."
+
+
+def _entry_name(where: str, err: dict) -> str:
+    """A mapping key that is not allowed (loc ends in '[key]')."""
+    name, ctx = err.get("input"), err.get("ctx") or {}
+    allowed = f"choose one of {ctx['expected']}" if "expected" in ctx else \
+        f"names must match {ctx['pattern']} (stage names and paths are built from them)" if "pattern" in ctx \
+        else err["msg"]
+    return f"params key '{where}' names {name!r}, which is not allowed: {allowed}."
+
+
+def _problem(key: str, err: dict) -> str:
+    """One pydantic error (not unknown / missing keys) as a sentence naming the dotted key."""
+    kind, ctx, where, value = err["type"], err.get("ctx") or {}, _dotted(key, err["loc"]), _shown(err.get("input"))
+    if err["loc"] and err["loc"][-1] == "[key]":
+        return _entry_name(_dotted(key, err["loc"][:-2]), err)
+    if kind in _TYPES:
+        return f"params key '{where}' must be {_TYPES[kind]}, got {value!r} ({type(value).__name__})."
+    if kind in _BOUNDS:
+        name, sym = _BOUNDS[kind]
+        return f"params key '{where}' = {value!r} is out of range: it must be {sym} {ctx[name]:g}."
+    if kind == "literal_error":
+        return f"params key '{where}' = {value!r} is not allowed; choose one of {ctx['expected']}."
+    if kind == "finite_number":
+        return f"params key '{where}' = {value!r} is not a finite number; write a finite value (not .inf or .nan)."
+    if kind == "too_short" and ctx.get("min_length") == 1:
+        return f"params key '{where}' = {value!r} must not be empty: list at least one entry."
+    if kind in ("too_short", "too_long"):
+        count = ctx.get("min_length", ctx.get("max_length"))
+        return f"params key '{where}' = {list(value)!r} must have {count} entries."
+    if kind == "multiple_of":
+        step = ctx["multiple_of"]
+        return (f"params key '{where}' = {value!r} is not a size the networks accept: it must be a multiple of "
+                f"{step} (ResNet downsamples 5 times), e.g. {max(step, round(value / step) * step)}.")
+    if kind == "value_error" and isinstance(ctx.get("error"), ParamsError):
+        return str(ctx["error"])
+    if kind == "value_error":
+        return f"params key '{where}' = {value!r} is invalid: {ctx['error']}."
+    return f"params key '{where}' = {value!r} is invalid: {err['msg']}."
+
+
+def params_error(err: pydantic.ValidationError, root: type, key: str) -> ParamsError:
+    """pydantic's error list as one ParamsError: unknown keys first, then missing ones, then bad values."""
+    errors = err.errors(include_url=False)
+    locs = [e["loc"] for e in errors]
+    # An entry that failed also fails its container's length check "after validation"; report the entry.
+    errors = [e for e in errors if not any(len(o) > len(e["loc"]) and o[:len(e["loc"])] == e["loc"] for o in locs)]
+    unknown: dict[tuple, list[str]] = {}
+    missing: dict[tuple, list[str]] = {}
+    rest = []
+    for e in errors:
+        group = unknown if e["type"] == "unexpected_keyword_argument" else missing if e["type"] == "missing" else None
+        if group is None:
+            rest.append(_problem(key, e))
+        else:
+            group.setdefault(e["loc"][:-1], []).append(str(e["loc"][-1]))
+    lines = [_unknown(root, key, p, n) for p, n in unknown.items()] + [_missing(key, p, n) for p, n in missing.items()]
+    lines += rest
+    more = f" ({len(lines) - 5} more problems after these.)" if len(lines) > 5 else ""
+    return ParamsError(" ".join(lines[:5]) + more)
+
+
+@functools.cache
+def _adapter(cls: type) -> pydantic.TypeAdapter:
+    return pydantic.TypeAdapter(cls)
 
 
 def parse_dataclass(cls: type, raw: Any, key: str) -> Any:
-    """Parse a mapping into dataclass `cls`, rejecting unknown and missing keys."""
-    if not isinstance(raw, dict):
-        raise ParamsError(f"params section '{key}' must be a mapping, got {type(raw).__name__}.")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    hints = typing.get_type_hints(cls)
-    unknown = sorted(set(raw) - set(fields))
-    if unknown:
-        import difflib
+    """Parse a mapping into dataclass `cls`; a bad, unknown or missing key raises ParamsError under `key`."""
+    try:
+        return _adapter(cls).validate_python(raw)
+    except pydantic.ValidationError as err:
+        raise params_error(err, cls, key) from None
 
-        hints_txt = []
-        for name in unknown:
-            close = difflib.get_close_matches(name, fields, n=1)
-            hints_txt.append(f"'{key}.{name}'" + (f" (did you mean '{key}.{close[0]}'?)" if close else ""))
-        raise ParamsError(f"unknown params key {', '.join(hints_txt)}; allowed keys in '{key}': "
-                          f"{', '.join(sorted(fields))}.")
-    missing = sorted(set(fields) - set(raw))
-    if missing:
-        raise ParamsError(f"params section '{key}' lacks {', '.join(repr(m) for m in missing)}; "
-                          f"add them to params.yaml (see the comments there).")
-    values = {}
-    for name, field in fields.items():
-        value = _coerce(raw[name], hints[name], f"{key}.{name}")
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            _check_bounds(value, field.metadata, f"{key}.{name}")
-        values[name] = value
-    return cls(**values)
+
+# ----------------------------------------------------------------------------------------------------------
+# Rules that span keys (run by Params.__post_init__ once every section parsed)
+
+
+def _check_runs(p: Params) -> None:
+    """Run tables name defined variants on trained datasets, under the names both runners give their stages."""
+    dag = p.dag
+    for table, variants in (("sa_runs", p.train_sa.variants), ("ra_runs", p.train_ra.variants)):
+        for name, run in getattr(dag, table).items():
+            key = f"params key 'dag.{table}.{name}"
+            if run.variant not in variants:
+                raise ParamsError(f"{key}.variant' = {run.variant!r} is not a defined variant; choose one of "
+                                  f"{sorted(variants)}.")
+            if run.dataset not in dag.train_datasets:
+                raise ParamsError(f"{key}.dataset' = {run.dataset!r} is not in dag.train_datasets "
+                                  f"{list(dag.train_datasets)} (it has no day model); add it there or drop the run.")
+            if name != f"{run.dataset}-{run.variant}":
+                raise ParamsError(f"{key}' must be named '{run.dataset}-{run.variant}' (<dataset>-<variant>): "
+                                  f"Snakemake derives its stage names and paths from those two, DVC from the name.")
+    names = [*p.train_sa.variants, *p.train_ra.variants, "day"]
+    shared = sorted({n for n in names if names.count(n) > 1})
+    if shared:
+        raise ParamsError(f"variant name(s) {shared} are used twice: SA and RA variants and the day model all write "
+                          f"models/<dataset>/<name>; rename them in train_sa.variants / train_ra.variants.")
+
+
+def _check_evals(p: Params) -> None:
+    """Each evaluation reads a trained run and is named <test>-<models>-<run>-<frames>, as both runners need."""
+    dag = p.dag
+    trained = {(r.dataset, r.variant) for r in (*dag.sa_runs.values(), *dag.ra_runs.values())}
+    trained |= {(ds, "day") for ds in dag.train_datasets}
+    for name, ev in dag.evals.items():
+        key = f"params key 'dag.evals.{name}"
+        if ev.test not in dag.datasets:
+            raise ParamsError(f"{key}.test' = {ev.test!r} is not in dag.datasets {list(dag.datasets)}.")
+        if (ev.models, ev.run) not in trained:
+            runs = sorted(r for ds, r in trained if ds == ev.models)
+            raise ParamsError(f"{key}.run' = {ev.run!r} is not a trained run on {ev.models!r}; choose one of "
+                              f"{runs} (dag.sa_runs / dag.ra_runs, or day for a dataset of dag.train_datasets).")
+        canonical = f"{ev.test}-{ev.models}-{ev.run}-{ev.frames}"
+        if name != canonical:
+            raise ParamsError(f"{key}' must be named '{canonical}' (<test>-<models>-<run>-<frames>): Snakemake "
+                              f"finds an evaluation by that name and both runners name its metrics file after it.")
+
+
+def _check_datasets(p: Params) -> None:
+    """Every dataset the DAG reads has its entry in each per-dataset table."""
+    if not set(p.dag.train_datasets) <= set(p.dag.datasets):
+        raise ParamsError(f"params key 'dag.train_datasets' = {list(p.dag.train_datasets)} must be a subset of "
+                          f"dag.datasets = {list(p.dag.datasets)}.")
+    tables = {"split.fractions": p.split.fractions, "evaluate.caps": p.evaluate.caps,
+              "evaluate.protocols": p.evaluate.protocols,
+              **({"world.presets": p.world.presets} if p.data.source == "procedural" else {"data.roots": p.data.roots})}
+    for key, table in tables.items():
+        absent = [ds for ds in p.dag.datasets if ds not in table]
+        if absent:
+            raise ParamsError(f"params key '{key}' has no entry for {absent}, which dag.datasets lists; add one "
+                              f"(see the other datasets' entries in params.yaml).")
+    for ds in p.dag.baselines:
+        if ds not in p.dag.datasets:
+            raise ParamsError(f"params key 'dag.baselines.{ds}': the dataset must be in dag.datasets.")
+
+
+def _check_adaptation(p: Params) -> None:
+    """RA starts from an SA run on every trained dataset; SA only mixes conditions `pair` makes."""
+    init = p.train_ra.init_from
+    if init not in p.train_sa.variants:
+        raise ParamsError(f"params key 'train_ra.init_from' = {init!r}; choose one of {sorted(p.train_sa.variants)}.")
+    for ds in p.dag.train_datasets:
+        if f"{ds}-{init}" not in p.dag.sa_runs:
+            raise ParamsError(f"params key 'dag.sa_runs' lacks '{ds}-{init}': the prior, figures and RA stages of "
+                              f"{ds!r} read that SA model (train_ra.init_from = {init!r}); add the run.")
+    unmade = sorted(c for c, share in p.train_sa.mix.items() if share > 0 and c != "day" and c not in p.pair.conditions)
+    if unmade:
+        raise ParamsError(f"params key 'train_sa.mix' gives {unmade} a share, but pair.conditions = "
+                          f"{list(p.pair.conditions)} makes no synthetic {unmade} images; add them to "
+                          f"pair.conditions or set their share to 0.0.")
+
+
+def _check_init(m: ModelParams) -> None:
+    """`model.init` and `model.pretrained_path` say the same thing (nothing is ignored silently)."""
+    if m.init == "imagenet" and m.pretrained_path is None:
+        raise ParamsError(f"params key 'model.init' = 'imagenet' needs model.pretrained_path, the ImageNet file; "
+                          f"{imagenet_origin(m.num_layers)} Set model.pretrained_path to where you put it, or set "
+                          f"model.init: random.")
+    if m.init == "random" and m.pretrained_path is not None:
+        raise ParamsError(f"params key 'model.pretrained_path' = {m.pretrained_path!r} would be ignored: model.init "
+                          f"is 'random'. Set model.init: imagenet to start from that file, or "
+                          f"model.pretrained_path: null.")
+
+
+def imagenet_origin(num_layers: int) -> str:
+    """Where the ImageNet ResNet file comes from (for messages)."""
+    file = IMAGENET_FILES[num_layers]
+    return (f"it is torchvision's published ImageNet ResNet-{num_layers} weights {file} ({IMAGENET_URL}{file}, "
+            f"torchvision.models.ResNet{num_layers}_Weights.IMAGENET1K_V1); ImageNet weights are never "
+            f"downloaded here: download the file once yourself (`python -c \"import torchvision; "
+            f"torchvision.models.resnet{num_layers}(weights='IMAGENET1K_V1')\"` saves it in "
+            f"~/.cache/torch/hub/checkpoints/).")
+
+
+def imagenet_missing(path: str | Path, num_layers: int) -> str:
+    """The message for `model.init: imagenet` whose file is not there."""
+    return (f"model.init is 'imagenet' but model.pretrained_path '{path}' does not exist; "
+            f"{imagenet_origin(num_layers)} Put it at that path, or set model.init: random and "
+            f"model.pretrained_path: null to start from random weights.")
+
+
+def _check_replicates(p: Params) -> None:
+    """Replicate lists name trained things, seeds are new, and every evaluated run is replicated."""
+    rep, key = p.dag.replicates, "params key 'dag.replicates"
+    choices = {"datasets": tuple(p.dag.baselines), "sa_variants": tuple(p.train_sa.variants),
+               "ra_variants": tuple(p.train_ra.variants),
+               "runs": (*rep.sa_variants, *rep.ra_variants)}
+    why = {"datasets": " (datasets need an evaluation split in dag.baselines).",
+           "runs": " (runs: the replicated SA/RA variants; the day model is shared)."}
+    for field, allowed in choices.items():
+        for name in getattr(rep, field):
+            if name not in allowed:
+                raise ParamsError(f"{key}.{field}' names {name!r}; choose from {list(allowed)}{why.get(field, '.')}")
+    if rep.ra_variants and p.train_ra.init_from not in rep.sa_variants:
+        raise ParamsError(f"{key}.sa_variants' must include train_ra.init_from = {p.train_ra.init_from!r}: "
+                          f"the replicated RA variants start from its replicate.")
+    train_seed = p.train.seed
+    if train_seed in rep.seeds or len(set(rep.seeds)) != len(rep.seeds):
+        raise ParamsError(f"{key}.seeds' = {list(rep.seeds)} must be distinct and must not repeat train.seed "
+                          f"= {train_seed} (that seed is the first replicate already, under the plain names).")
+
+
+def _cross_checks(p: Params) -> None:
+    _check_datasets(p)
+    _check_runs(p)
+    _check_evals(p)
+    _check_adaptation(p)
+    _check_init(p.model)
+    _check_replicates(p)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Files
 
 
 # Run tables a profile replaces whole: merging them key by key could only ever add runs, never drop one.
@@ -562,67 +824,44 @@ def read_yaml(path: str | Path) -> dict:
     return raw
 
 
+def parse_params(raw: Mapping[str, Any]) -> Params:
+    """The typed :class:`Params` of a raw params mapping (every section and every cross-key rule checked)."""
+    if not isinstance(raw, Mapping):
+        raise ParamsError(f"params must be a mapping of sections, got {type(raw).__name__}.")
+    return parse_dataclass(Params, dict(raw), "")
+
+
 def validate_all(raw: Mapping[str, Any]) -> dict[str, Any]:
-    """Parse every section; unknown top-level sections are errors too."""
-    unknown = sorted(set(raw) - set(SECTIONS))
-    if unknown:
-        raise ParamsError(f"unknown params section(s) {unknown}; allowed: {sorted(SECTIONS)}.")
-    parsed = {name: parse_dataclass(cls, raw.get(name), name) for name, cls in SECTIONS.items()}
-    _cross_checks(parsed)
-    return parsed
+    """Parse every section; unknown top-level sections are errors too. Returns {section: dataclass}."""
+    return parse_params(raw).sections()
 
 
-def _cross_checks(p: Mapping[str, Any]) -> None:
-    for name, run in {**p["dag"].sa_runs, **p["dag"].ra_runs}.items():
-        table = p["train_sa"].variants if name in p["dag"].sa_runs else p["train_ra"].variants
-        if run.variant not in table:
-            raise ParamsError(f"params key 'dag.*_runs.{name}.variant' = {run.variant!r} is not a defined "
-                              f"variant; choose one of {sorted(table)}.")
-    for ds, split in p["dag"].baselines.items():
-        if ds not in p["dag"].datasets or split not in ("train", "val", "test"):
-            raise ParamsError(f"params key 'dag.baselines.{ds}' = {split!r}: the dataset must be in dag.datasets "
-                              f"and the split one of train | val | test.")
-    trained = {"day"} | {r.variant for r in {**p["dag"].sa_runs, **p["dag"].ra_runs}.values()}
-    for name, ev in p["dag"].evals.items():
-        if ev.run not in trained:
-            raise ParamsError(f"params key 'dag.evals.{name}.run' = {ev.run!r} is not a trained run; choose one "
-                              f"of {sorted(trained)}.")
-    if p["train_ra"].init_from not in p["train_sa"].variants:
-        raise ParamsError(f"params key 'train_ra.init_from' = {p['train_ra'].init_from!r}; choose one of "
-                          f"{sorted(p['train_sa'].variants)}.")
-    for ds in p["dag"].datasets:
-        if ds not in DATASETS:
-            raise ParamsError(f"params key 'dag.datasets' names {ds!r}; choose from {list(DATASETS)}.")
-    _check_replicates(p)
-
-
-def _check_replicates(p: Mapping[str, Any]) -> None:
-    """Replicate lists name trained things, seeds are new, and every evaluated run is replicated."""
-    rep, key = p["dag"].replicates, "params key 'dag.replicates"
-    choices = {"datasets": tuple(p["dag"].baselines), "sa_variants": tuple(p["train_sa"].variants),
-               "ra_variants": tuple(p["train_ra"].variants),
-               "runs": (*rep.sa_variants, *rep.ra_variants)}
-    for field, allowed in choices.items():
-        for name in getattr(rep, field):
-            if name not in allowed:
-                raise ParamsError(f"{key}.{field}' names {name!r}; choose from {list(allowed)}"
-                                  + (" (datasets need an evaluation split in dag.baselines)." if field == "datasets"
-                                     else " (runs: the replicated SA/RA variants; the day model is shared)." if field == "runs"
-                                     else "."))
-    if rep.ra_variants and p["train_ra"].init_from not in rep.sa_variants:
-        raise ParamsError(f"{key}.sa_variants' must include train_ra.init_from = {p['train_ra'].init_from!r}: "
-                          f"the replicated RA variants start from its replicate.")
-    train_seed = p["train"].seed
-    if train_seed in rep.seeds or len(set(rep.seeds)) != len(rep.seeds):
-        raise ParamsError(f"{key}.seeds' = {list(rep.seeds)} must be distinct and must not repeat train.seed "
-                          f"= {train_seed} (that seed is the first replicate already, under the plain names).")
+def load(path: str | Path = "params.yaml") -> Params:
+    """Read and validate the whole params file as one typed :class:`Params`."""
+    return parse_params(read_yaml(path))
 
 
 def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:
     """Read and validate the whole params file; returns {section: dataclass}."""
-    return validate_all(read_yaml(path))
+    return load(path).sections()
 
 
 def load_section(name: str, path: str | Path = "params.yaml") -> Any:
     """Validate the whole file (so no typo anywhere goes unnoticed) and return one section."""
     return load_params(path)[name]
+
+
+def missing_files(p: Params) -> list[str]:
+    """Files the params promise that are not there (checked by `syn2real params check`, not by every stage)."""
+    m = p.model
+    if m.init == "imagenet" and m.pretrained_path is not None and not Path(m.pretrained_path).is_file():
+        return [imagenet_missing(m.pretrained_path, m.num_layers)]
+    return []
+
+
+def params_schema() -> dict[str, Any]:
+    """The JSON schema of params.yaml (types, choices, bounds; not the cross-key rules) for Snakemake's
+    `validate()`; rendered from the dataclasses above."""
+    schema = pydantic.TypeAdapter(Params).json_schema()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "$comment": "Generated from src/syn2real/config.py by `syn2real params schema`; do not edit.", **schema}

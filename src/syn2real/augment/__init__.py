@@ -14,9 +14,10 @@ from typing import Protocol
 import numpy as np
 
 from syn2real.augment import classical
+from syn2real.config import TRANSLATED
 from syn2real.errors import DataError
 
-CONDITIONS = ("night", "rain")
+CONDITIONS = TRANSLATED  # the conditions pair.conditions may name
 
 
 class Translator(Protocol):

@@ -128,10 +128,10 @@ def _infer_params(folder: Path, enc: dict[str, Any], p: ModelParams | None) -> t
         raise UserError(f"'{folder / SIDECAR}' lacks {absent}; copy the weights folder again from the run that "
                         f"wrote it, or retrain it.")
     fields = {k: extra[k] for k in SIDECAR_KEYS} if extra is not None else {}
-    base = p if p is not None else ModelParams(num_layers=num_layers, pretrained_path=None, num_depth_bins=bins,
-                                               min_depth_bin=1.0, max_depth_bin=2.0, **fields)
-    inferred = dataclasses.replace(base, num_layers=num_layers, pretrained_path=None, num_depth_bins=bins,
-                                   min_depth_bin=float(enc["min_depth_bin"]),
+    base = p if p is not None else ModelParams(num_layers=num_layers, init="random", pretrained_path=None,
+                                               num_depth_bins=bins, min_depth_bin=1.0, max_depth_bin=2.0, **fields)
+    inferred = dataclasses.replace(base, num_layers=num_layers, init="random", pretrained_path=None,
+                                   num_depth_bins=bins, min_depth_bin=float(enc["min_depth_bin"]),
                                    max_depth_bin=float(enc["max_depth_bin"]), **fields)
     return inferred, int(enc["height"]), int(enc["width"])
 

@@ -8,7 +8,7 @@ import torch
 import torch.nn as nn
 from torch import Tensor
 
-from syn2real.config import ModelParams
+from syn2real.config import NETWORK_MIN_SIDE, NETWORK_MULTIPLE, ModelParams
 from syn2real.errors import UserError
 from syn2real.geometry import disp_to_depth, transformation_from_parameters
 from syn2real.models.decoders import DepthDecoder, PoseDecoder
@@ -31,14 +31,15 @@ class Syn2RealModel(nn.Module):
     def __init__(self, p: ModelParams, height: int, width: int, *, with_mono: bool):
         super().__init__()
         self.params, self.height, self.width = p, height, width
+        imagenet = p.pretrained_path if p.init == "imagenet" else None  # the config rejects a path with random
         self.encoder = ResnetEncoderMatching(
             p.num_layers, height, width, num_depth_bins=p.num_depth_bins, min_depth_bin=p.min_depth_bin,
             max_depth_bin=p.max_depth_bin, mode=p.cost_volume_mode, hl_num_bins=p.hl_num_bins,
-            pretrained_path=p.pretrained_path)
+            pretrained_path=imagenet)
         self.depth = DepthDecoder(self.encoder.num_ch_enc)
-        self.pose_encoder = ResnetEncoder(p.num_layers, 2, p.pretrained_path)
+        self.pose_encoder = ResnetEncoder(p.num_layers, 2, imagenet)
         self.pose = PoseDecoder(self.pose_encoder.num_ch_enc[-1])
-        self.mono_encoder = ResnetEncoder(p.num_layers, 1, p.pretrained_path) if with_mono else None
+        self.mono_encoder = ResnetEncoder(p.num_layers, 1, imagenet) if with_mono else None
         self.mono_depth = DepthDecoder(self.mono_encoder.num_ch_enc) if with_mono else None
 
     def _with_depth(self, out: dict[Any, Any]) -> dict[Any, Any]:
@@ -113,7 +114,7 @@ def build_model(p: ModelParams, height: int, width: int, *, with_mono: bool) -> 
     Raises:
         UserError: a size that is not a multiple of 32, or an empty depth-bin range.
     """
-    if height % 32 or width % 32 or height < 64 or width < 64:
+    if height % NETWORK_MULTIPLE or width % NETWORK_MULTIPLE or min(height, width) < NETWORK_MIN_SIDE:
         raise UserError(f"network input {height}x{width} must be a multiple of 32 and at least 64 in both sides "
                         f"(ResNet downsamples 5 times and the decoder reflect-pads the 1/32 map); fix data.height / "
                         f"data.width.")

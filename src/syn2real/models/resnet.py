@@ -1,6 +1,7 @@
 """ResNet backbones with Manydepth's module layout (so the state-dict keys match its checkpoints).
 
-ImageNet weights are read only from a local file (``model.pretrained_path``); nothing is ever downloaded.
+ImageNet weights (``model.init: imagenet``) are read only from a local file (``model.pretrained_path``); nothing
+is ever downloaded.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import torch.nn as nn
 import torchvision.models as tvm
 from torch import Tensor
 
+from syn2real.config import imagenet_missing
 from syn2real.errors import UserError
 
 NUM_CH_ENC = {18: (64, 64, 128, 256, 512), 50: (64, 256, 512, 1024, 2048)}
@@ -23,17 +25,16 @@ def normalise(image: Tensor) -> Tensor:
     return (image - IMAGENET_MEAN) / IMAGENET_STD
 
 
-def load_imagenet_state(path: str | Path) -> dict[str, Tensor]:
+def load_imagenet_state(path: str | Path, num_layers: int = 18) -> dict[str, Tensor]:
     """Read a torchvision ResNet state dict from a local file.
 
     Raises:
-        UserError: the file is missing or is not a ResNet state dict.
+        UserError: the file is missing (the message says where torchvision publishes it) or is not a ResNet
+            state dict.
     """
     path = Path(path)
     if not path.is_file():
-        raise UserError(f"model.pretrained_path '{path}' does not exist. ImageNet weights are never downloaded: "
-                        f"put a torchvision ResNet state dict (e.g. resnet18-f37072fd.pth) there, or set "
-                        f"model.pretrained_path: null to start from random weights.")
+        raise UserError(imagenet_missing(path, num_layers))
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # noqa: BLE001 - any unreadable file is the same user error
@@ -64,7 +65,7 @@ def make_resnet(num_layers: int, num_input_images: int = 1, pretrained_path: str
         net.conv1 = nn.Conv2d(3 * num_input_images, 64, kernel_size=7, stride=2, padding=3, bias=False)
         nn.init.kaiming_normal_(net.conv1.weight, mode="fan_out", nonlinearity="relu")
     if pretrained_path is not None:
-        state = dict(load_imagenet_state(pretrained_path))
+        state = dict(load_imagenet_state(pretrained_path, num_layers))
         state["conv1.weight"] = torch.cat([state["conv1.weight"]] * num_input_images, 1) / num_input_images
         try:
             net.load_state_dict(state)

@@ -1,6 +1,7 @@
-"""`syn2real params`: validate params.yaml, or switch it to a profile.
+"""`syn2real params`: validate params.yaml, switch it to a profile, or write its JSON schema.
 
-    syn2real params check                       # validate every section; exit 1 with the bad key named
+    syn2real params check                       # validate every section and the files it names; exit 1 if bad
+    syn2real params schema                      # write workflow/schemas/params.schema.json (Snakemake validate())
     syn2real params use params/tiny.yaml        # merge a profile over the current params.yaml
     syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes
 
@@ -16,8 +17,9 @@ from typing import Any
 
 import yaml
 
-from syn2real.config import ParamsError, deep_merge, merges_recursively, read_yaml, validate_all
-from syn2real.io import write_text
+from syn2real.config import (SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
+                              parse_params, read_yaml, validate_all)
+from syn2real.io import write_json, write_text
 
 
 def parse_assignment(text: str) -> dict[str, Any]:
@@ -47,14 +49,21 @@ def merged_params(base: dict, profiles: list[dict], assignments: list[str]) -> d
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="syn2real params", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("action", choices=["check", "use"])
+    parser.add_argument("action", choices=["check", "use", "schema"])
     parser.add_argument("profiles", nargs="*", type=Path, help="override files merged in order")
     parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema: where to write it")
     args = parser.parse_args(argv)
+    if args.action == "schema":
+        write_json(args.out, params_schema())
+        print(f"{args.out}: JSON schema of params written.")
+        return 0
     base = read_yaml(args.params)
     if args.action == "check":
-        validate_all(base)
+        missing = missing_files(parse_params(base))
+        if missing:
+            raise ParamsError(" ".join(missing))
         print(f"{args.params}: all sections valid.")
         return 0
     overrides = [read_yaml(p) for p in args.profiles]

@@ -1,7 +1,8 @@
-"""Real Adaptation (paper §3.3): L_real = L_cd + kl_weight L_KL + L_cv + L_T (ra-gan: GAN instead of KL).
+"""Real Adaptation (paper §3.3): L_real = α1 L_cd + α2 L_KL + α3 L_cv + α4 L_T (ra-gan: GAN instead of KL).
 
 Frozen day model and frozen SA model (Φ_syn) both predict on the same real `color` frames of every
 condition, once per batch under no_grad; the student (initialised from the SA model) sees `color_aug`.
+The α are train_ra.cd_weight, kl_weight (gan_weight), cv_weight and pose_weight.
 C = exp(-beta |D_syn - D_day| / D_syn) (`denominator: code` divides by D_day), W = C + epsilon (W = 1 for
 `reweight: false`); L_cd = mean W |D_real - D_syn| / D_real (code: / D_syn) per scale. The KL prior compares
 the soft histogram of the student's scale-0 depth on the batch's ADVERSE samples with Dist_day
@@ -17,7 +18,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
-from syn2real.config import PriorParams, RAVariant, SAVariant, TrainRAParams
+from syn2real.config import PriorParams, RAVariant, TrainRAParams
 from syn2real.losses import adversarial, histogram
 from syn2real.losses.reweight import consistency_map, reweight, reweighted_pseudo_label_loss
 from syn2real.train import distributed
@@ -38,7 +39,6 @@ class RAObjective(ModuleObjective):
         self.student, self.sa, self.day, self.p, self.variant, self.prior = student, sa, day, p, variant, prior
         self.num_scales, self.cv_edge_mask, self.height, self.width = num_scales, cv_edge_mask, height, width
         self.static_p, self.zero_p = static_camera_p, zero_pose_p
-        self.weights = SAVariant(w_d=1.0, w_cv=1.0, w_T=1.0, w_feat=0.0)  # alpha_1, alpha_3, alpha_4 = 1
         self.trainable = {name: getattr(student, name) for name in STUDENT_PARTS}
         self.frozen = {f"sa.{n}": getattr(sa, n) for n in STUDENT_PARTS}
         self.frozen.update({f"day.{n}": getattr(day, n) for n in STUDENT_PARTS})
@@ -94,12 +94,14 @@ class RAObjective(ModuleObjective):
 
     def step(self, batch: dict) -> dict[str, Tensor]:
         day_out = teacher_pass(self.day, batch, "color", False, self.cv_edge_mask)
-        sa_out = teacher_pass(self.sa, batch, "color", True, self.cv_edge_mask)
-        student = student_pass(self.student, batch, True, self.cv_edge_mask, self.static_p, self.zero_p)
+        need_hl = self.p.cv_weight > 0  # the high-level volumes only feed L_cv
+        sa_out = teacher_pass(self.sa, batch, "color", need_hl, self.cv_edge_mask)
+        student = student_pass(self.student, batch, need_hl, self.cv_edge_mask, self.static_p, self.zero_p)
         # Only the terms L_real uses: L_cd replaces SA's L_d, and L_feat is not part of it.
-        terms = {"cd": self._cd(student, sa_out, day_out), "prior": self._prior(student, day_out, batch),
-                 "cv": cost_volume_term(student, sa_out, self.weights.w_cv),
-                 **pose_terms(student, sa_out, self.weights.w_T)}
+        terms = {"cd": self.p.cd_weight * self._cd(student, sa_out, day_out),
+                 "prior": self._prior(student, day_out, batch),
+                 "cv": cost_volume_term(student, sa_out, self.p.cv_weight),
+                 **pose_terms(student, sa_out, self.p.pose_weight)}
         terms["loss"] = torch.stack(list(terms.values())).sum()
         return terms
 
