@@ -155,6 +155,9 @@ def test_schema_cli_writes_the_file(tmp_path):
 
 
 def test_schema_accepts_every_shipped_profile_and_rejects_a_typo(raw):
+    from snakemake.utils import validate  # the schema's reader
+
+    validate(dict(raw), str(ROOT / SCHEMA_PATH))
     schema = params_schema()
     for profile in [None, *PROFILES]:
         jsonschema.validate(deep_merge(raw, read_yaml(profile)) if profile else raw, schema)
