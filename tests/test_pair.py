@@ -20,7 +20,7 @@ from syn2real.stages import pair as pair_stage
 from syn2real.stages import split as split_stage
 
 PARAMS = Path(__file__).resolve().parents[1] / "params.yaml"
-H, W = 32, 96
+H, W = 64, 96  # data.height / width must be sizes the networks accept (multiples of 32, >= 64)
 
 
 def _day_image(seed: int = 0) -> np.ndarray:
