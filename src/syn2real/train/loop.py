@@ -35,7 +35,7 @@ from tqdm import tqdm
 from syn2real.config import TrainParams
 from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
-from syn2real.train import checkpoint, convergence, distributed
+from syn2real.train import checkpoint, convergence, distributed, guard
 from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
@@ -331,16 +331,26 @@ def _epoch(run: _Run, dataset: Dataset, params: TrainParams, info: DistInfo, sta
         if (run.global_step % params.checkpoint_every == 0 or sigterm.raised) and info.main:
             checkpoint.save_state(state_dir, run.state())
         if sigterm.raised:
-            raise TrainingInterrupted(f"stopped by SIGTERM at step {run.global_step}; the state is saved in "
-                                      f"'{state_dir}'. Rerun the same command to resume.")
+            raise _interrupted(run, state_dir)
     bar.close()
     return seen
 
 
-def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
-        out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
-        summary: dict[str, Any] | None = None, criterion: Any = None,
-        validation: Validation | None = None) -> FitResult:
+def _interrupted(run: _Run, state_dir: Path) -> TrainingInterrupted:
+    return TrainingInterrupted(f"stopped by SIGTERM at step {run.global_step}; the state is saved in "
+                               f"'{state_dir}'. Rerun the same command to resume.")
+
+
+def fit(objective: Any, dataset: Dataset, params: TrainParams, **kwargs: Any) -> FitResult:
+    """`_fit` (its arguments below) holding the resume folder's lock: a second trainer on it stops at once."""
+    with guard.resume_lock(kwargs["state_dir"], enabled=distributed.current().main):
+        return _fit(objective, dataset, params, **kwargs)
+
+
+def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
+         out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
+         summary: dict[str, Any] | None = None, criterion: Any = None,
+         validation: Validation | None = None) -> FitResult:
     """Train `objective` on `dataset` and write the weights folder `out_dir` atomically.
 
     Args:
@@ -382,6 +392,8 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
             _validate(run, validation, epochs, info)
             if info.main:
                 checkpoint.save_state(state_dir, run.state())
+            if sigterm.raised:  # it came during validation or the state write: still no weights folder
+                raise _interrupted(run, Path(state_dir))
     wall = time.perf_counter() - t0
     result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
     if info.main:

@@ -14,7 +14,7 @@ import torch
 from syn2real.config import load_params
 from syn2real.errors import UserError
 from syn2real.io import tree_digest, write_text
-from syn2real.train import distributed
+from syn2real.train import distributed, guard
 from syn2real.train.distributed import DistInfo
 from syn2real.train.loop import seed_everything
 
@@ -55,7 +55,8 @@ def relaunch_under_torchrun(devices: int) -> None:
 
 
 def start(args: argparse.Namespace) -> tuple[dict[str, Any], DistInfo, torch.device]:
-    """Validate params, join torchrun's process group, seed, pick the device."""
+    """Die with the runner, validate params, join torchrun's process group, seed, pick the device."""
+    guard.die_with_runner()  # a killed `dvc repro` / `snakemake` must not leave an orphan that writes weights
     params = load_params(args.params)
     if args.seed is not None:  # the whole run (data order, augmentation, init, resume key) follows it
         params = {**params, "train": dataclasses.replace(params["train"], seed=args.seed)}
