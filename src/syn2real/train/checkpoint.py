@@ -44,6 +44,19 @@ def set_rng_state(state: dict[str, Any]) -> None:
         torch.cuda.set_rng_state_all(state["cuda"])
 
 
+def optimizer_state(optimizer: torch.optim.Optimizer) -> dict[str, Any]:
+    """`optimizer.state_dict()` without the per-parameter state (Adam's two moments) of frozen parameters.
+
+    A parameter with `requires_grad` False gets no gradient, so the optimizer never reads its moments again
+    (objectives freeze for good: the day teacher from `freeze_teacher_epoch` on). Its weights stay in the
+    objective's state. Resume stays exact, and the state shrinks by twice the frozen weights' size.
+    """
+    state = optimizer.state_dict()
+    params = [p for group in optimizer.param_groups for p in group["params"]]  # state_dict's index order
+    state["state"] = {i: s for i, s in state["state"].items() if params[i].requires_grad}
+    return state
+
+
 def save_state(state_dir: str | Path, state: dict[str, Any]) -> Path:
     """Write `state` to `state_dir/state.pt` atomically (a kill mid-write leaves the previous state)."""
     target = Path(state_dir) / STATE_FILE

@@ -188,7 +188,7 @@ class _Run:
     def state(self) -> dict[str, Any]:
         return {"key": self.key, "epoch": self.epoch, "step_in_epoch": self.step_in_epoch,
                 "global_step": self.global_step, "objective": self.objective.state_dict(),
-                "optimizer": self.optimizer.state_dict(), "scheduler": self.scheduler.state_dict(),
+                "optimizer": checkpoint.optimizer_state(self.optimizer), "scheduler": self.scheduler.state_dict(),
                 "scaler": self.scaler.state_dict(), "rng": checkpoint.rng_state(), "curves": self.curves,
                 "pending": self.pending, "last": self.last, "losses": self.losses, "val": self.val}
 
