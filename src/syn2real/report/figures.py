@@ -22,6 +22,9 @@ FIGURE_RUNS: tuple[tuple[str, str], ...] = (("Day model", "day"), ("Manydepth + 
 def colorize_depth(depth: np.ndarray, vmax: float | None = None, cmap: str = "magma") -> np.ndarray:
     """Colour a depth map through its inverse (near = bright), as monodepth2's figures.
 
+    The bytes of `matplotlib`'s float RGBA rounded to uint8, computed through a uint8 table of the colour
+    map and in place, so a 64-Mpixel map (`predict` on an 8000x8000 photo) costs ~1 GB, not ~5 GB.
+
     Args:
         depth: (H, W) metres; <= 0 means invalid (drawn black).
         vmax: disparity value mapped to the top of the colour map (default: 95th percentile).
@@ -32,13 +35,24 @@ def colorize_depth(depth: np.ndarray, vmax: float | None = None, cmap: str = "ma
     """
     from matplotlib import colormaps
 
+    colours = colormaps[cmap]
     valid = depth > 0
-    disp = np.where(valid, 1.0 / np.maximum(depth, 1e-6), 0.0)
+    disp = np.maximum(depth, 1e-6)
+    np.divide(1.0, disp, out=disp)
+    disp[~valid] = 0.0
     if vmax is None:
-        vmax = float(np.percentile(disp[valid], 95)) if valid.any() else 1.0
-    rgb = colormaps[cmap](np.clip(disp / max(vmax, 1e-12), 0, 1))[..., :3]
+        vmax = float(np.percentile(disp[valid], 95, overwrite_input=True)) if valid.any() else 1.0
+    disp /= max(vmax, 1e-12)
+    np.clip(disp, 0, 1, out=disp)
+    # the colour map's own float-to-entry rule: x * N truncated, 1.0 falling in the last entry
+    disp *= colours.N
+    disp[disp == colours.N] = colours.N - 1
+    bad = np.isnan(disp)
+    table = (colours(np.arange(colours.N))[:, :3] * 255).round().astype(np.uint8)
+    rgb = table[disp.astype(np.uint16 if colours.N <= 2**16 else np.intp)]
+    rgb[bad] = (np.asarray(colours.get_bad()[:3]) * 255).round().astype(np.uint8)
     rgb[~valid] = 0
-    return (rgb * 255).round().astype(np.uint8)
+    return rgb
 
 
 def dilate_sparse(depth: np.ndarray, radius: int = 1) -> np.ndarray:

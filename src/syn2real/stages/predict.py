@@ -9,7 +9,6 @@ single-frame teacher network. Writes ``<stem>_depth.png`` (inverse depth through
 from __future__ import annotations
 
 import argparse
-import io
 import math
 from pathlib import Path
 
@@ -22,7 +21,7 @@ from syn2real.train.distributed import DistInfo, default_device
 from syn2real.errors import UserError
 from syn2real.evaluation.inference import predict_depth
 from syn2real.evaluation.metrics import upsample_to
-from syn2real.io import write_bytes
+from syn2real.io import atomic_path, write_bytes
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -51,7 +50,7 @@ def read_image(path: str | Path) -> np.ndarray:
     cut = truncation(Path(path))
     if cut:
         raise UserError(f"cannot read image '{path}': {cut}; copy the complete file again and rerun.")
-    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB, dst=img)  # in place: a 64-Mpixel photo is 192 MB a copy
 
 
 def check_hfov(hfov_deg: float) -> float:
@@ -93,7 +92,8 @@ def predict_file(model, image: np.ndarray, prev: np.ndarray | None, size: tuple[
     batch = {k: v.to(next(model.parameters()).device) for k, v in make_batch(image, prev, size, hfov_deg).items()}
     with torch.inference_mode():
         depth = predict_depth(model, batch, frames).float()
-    return upsample_to(depth, image.shape[:2])[0, 0].cpu().numpy().astype(np.float32)
+    full = upsample_to(depth, image.shape[:2])[0, 0]  # float64 (H, W): 8 bytes a pixel of the photo
+    return full.to("cpu", torch.float32).numpy()
 
 
 def main(argv: list[str]) -> int:
@@ -113,10 +113,10 @@ def main(argv: list[str]) -> int:
     model = load_model(args.weights, params, device)
     depth = predict_file(model, image, prev, network_size(model, params), args.hfov_deg, args.mono)
     out, stem = Path(args.out_dir), Path(args.image).stem
-    buf = io.BytesIO()
-    np.save(buf, depth)
-    write_bytes(out / f"{stem}_depth.npy", buf.getvalue())
-    ok, png = cv2.imencode(".png", cv2.cvtColor(colorize_depth(depth), cv2.COLOR_RGB2BGR))
+    with atomic_path(out / f"{stem}_depth.npy") as tmp:
+        np.save(tmp, depth)  # straight to the file: no in-memory copy of a full-resolution map
+    colour = colorize_depth(depth)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(colour, cv2.COLOR_RGB2BGR, dst=colour))
     write_bytes(out / f"{stem}_depth.png", png.tobytes())
     print(f"wrote {out / (stem + '_depth.png')} and {out / (stem + '_depth.npy')} "
           f"(median depth {float(np.median(depth)):.2f} m)")
