@@ -29,17 +29,22 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
                         help="resume state folder (default .cache/train/<ds>/<run>)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
     parser.add_argument("--plots", type=Path, default=None,
-                        help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot)")
+                        help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot) and as "
+                             "TensorBoard events to logs/tensorboard/<ds>/<run>")
     parser.add_argument("--seed", type=int, default=None,
                         help="train with this seed instead of train.seed (the seed replicates of dag.replicates)")
     return parser
 
 
 def publish_curves(args: argparse.Namespace) -> None:
-    """Copy the weights folder's curves.tsv to the DVC plots path (rank 0 only writes the weights)."""
+    """Copy the weights folder's curves.tsv to the DVC plots path, and write them for TensorBoard (rank 0)."""
+    from syn2real.train import tensorboard_events
+
     curves = args.out / "curves.tsv"
-    if args.plots is not None and curves.is_file():
-        write_text(args.plots, curves.read_text())
+    if args.plots is None or not curves.is_file() or os.environ.get("RANK", "0") != "0":
+        return
+    write_text(args.plots, curves.read_text())
+    tensorboard_events.write_events(args.out, tensorboard_events.run_logdir(args.out))
 
 
 def relaunch_under_torchrun(devices: int) -> None:
