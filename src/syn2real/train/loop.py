@@ -35,7 +35,7 @@ from tqdm import tqdm
 from syn2real.config import TrainParams
 from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
-from syn2real.train import checkpoint, convergence, distributed, guard
+from syn2real.train import card, checkpoint, convergence, distributed, guard
 from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
@@ -449,7 +449,8 @@ def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params:
         write_text(tmp / "curves.tsv", curves_tsv(run.curves))
         if validation is not None and validation.measure is not None:
             write_text(tmp / "val.tsv", convergence.val_tsv(run.val, validation.metric))
-        write_json(tmp / "train.json", {
-            "steps": result.steps, "epochs": result.epochs, "final": result.final,
-            "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,
-            "train": dataclasses.asdict(params), "config": config, **summary})
+        record = {"steps": result.steps, "epochs": result.epochs, "final": result.final,
+                  "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,
+                  "train": dataclasses.asdict(params), "config": config, **summary}
+        write_json(tmp / "train.json", record)
+        write_text(tmp / card.CARD_FILE, card.render(out_dir, record, run.optimizer.param_groups[0]["initial_lr"]))
