@@ -300,7 +300,7 @@ prior:
 train_sa:
   epochs: 3                    # passes over the daytime training samples (each with its mix draw)
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
-  cv_edge_mask: fixed          # fixed | official (the authors' H/W-swapped edge mask; see official-implementation.md)
+  cv_edge_mask: fixed          # fixed | official (the authors' public code swaps H and W in its high-level edge mask)
   static_camera_p: 0.25        # student-only Manydepth static-camera augmentation (authors' SA/RA: 0.25)
   zero_pose_p: 0.25            # student-only zero-pose augmentation (authors: 0.25; teachers never augmented)
   variants:                    # weights per SA variant (dag.sa_runs picks which are trained)
@@ -355,8 +355,8 @@ tables:
   bootstrap_resamples: 10000   # paired-bootstrap resamples: of the test images (significance.md), of
                                # seeds x test images (claims.md)
 
-# Stage `calibration`: is the embedded world calibrated to the paper's *problem* (DESIGN.md, "The embedded
-# world")? The converged baseline's adverse / day error ratios (Table 1 and 2 Manydepth rows) and the SA model's
+# Stage `calibration`: is the embedded world calibrated to the paper's *problem* (not to its results)? The
+# converged baseline's adverse / day error ratios (Table 1 and 2 Manydepth rows) and the SA model's
 # synthetic-vs-real gap (Fig. 2a), each measured and judged -> reports/calibration/calibration.{md,csv}. Only
 # world.physics is tuned against these; no comparison the tables judge (SA, RA, CR, KL, GAN) is ever used.
 calibration:

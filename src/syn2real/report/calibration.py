@@ -1,11 +1,12 @@
 """The embedded world's calibration targets (params.yaml `calibration`): paper, measured, bound, met.
 
-DESIGN.md ("The embedded world"): the world's conditions are tuned until the *baseline's* troubles match what
-the paper measured on real data, i.e. the converged day model's adverse / day error ratios (Table 1 and 2,
-Manydepth rows) and the SA model's synthetic-vs-real gap (Fig. 2a). Each target becomes one `Row`, judged
-from the evaluate stage's metrics JSONs and the `figures` stage's gap JSON; a measurement that does not exist
-(yet) reads "not measured", so a partial run still gives a table. Written by `syn2real tables --calibration`
-(the DAG) and `syn2real calibration` (a quick check while tuning `world.physics`).
+The embedded world stands in for real data by reproducing the paper's problem: its conditions are tuned until
+the *baseline's* troubles match what the paper measured on real data, i.e. the converged day model's adverse /
+day error ratios (Table 1 and 2, Manydepth rows) and the SA model's synthetic-vs-real gap (Fig. 2a). Each
+target becomes one `Row`, judged from the evaluate stage's metrics JSONs and the `figures` stage's gap JSON;
+a measurement that does not exist (yet) reads "not measured", so a partial run still gives a table. Written
+by `syn2real tables --calibration` (the DAG) and `syn2real calibration` (a quick check while tuning
+`world.physics`).
 """
 
 from __future__ import annotations

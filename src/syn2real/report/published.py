@@ -1,6 +1,6 @@
 """The paper's published numbers (CVPR 2025, Tables 1-4 and S1), on the REAL datasets.
 
-Transcribed from the paper into ``paper_results.csv`` (a copy of ``shared/paper/paper_results.csv``). These are
+Transcribed from the paper's tables into ``paper_results.csv`` (the paper: CITATION.cff). These are
 published real-data results (nuScenes, RobotCar, DrivingStereo at 320x576 / 320x544), not numbers this
 pipeline produced; tables print them in their own, labelled block, never mixed into our rows.
 """
