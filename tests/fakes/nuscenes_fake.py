@@ -131,7 +131,7 @@ def write_fake_nuscenes(root: Path, scenes: list[FakeScene], *, version: str = "
          "rotation": [1.0, 0.0, 0.0, 0.0], "camera_intrinsic": []}]
     tables["log"] = [{"token": _tok("log", i), "logfile": f"n000-fake-{i}", "vehicle": "n000",
                       "date_captured": "2018-01-01", "location": "boston-seaport"} for i in range(len(scenes))]
-    tables["map"] = [{"token": "map-0", "log_tokens": [l["token"] for l in tables["log"]],
+    tables["map"] = [{"token": "map-0", "log_tokens": [log["token"] for log in tables["log"]],
                       "category": "semantic_prior", "filename": "maps/fake.png"}]
     for s_i, scene in enumerate(scenes):
         recs = _scene_records(scene, s_i, f"n000-fake-{s_i}", 1_500_000_000_000_000 + s_i * 10**9, lidar_ahead_m)

@@ -12,8 +12,6 @@ import shutil
 import sys
 from pathlib import Path
 
-import cv2
-import numpy as np
 import pandas as pd
 
 from syn2real.config import load_params, merge_physics
