@@ -66,6 +66,20 @@ def test_the_lock_is_released_on_error_in_the_same_process(tmp_path):
     assert not (tmp_path / "s").exists()  # lock file and state go with the finished run
 
 
+def test_sigterm_during_the_last_validation_writes_no_weights(tmp_path):
+    from syn2real.train.convergence import Validation
+
+    def measure() -> float:  # the runner dies while the last epoch's val metric is measured
+        os.kill(os.getpid(), signal.SIGTERM)
+        return 0.5
+
+    validation = Validation("abs_rel", "val AbsRel", 3, 0.02, measure)
+    with pytest.raises(TrainingInterrupted, match="SIGTERM at step 18"):  # 3 epochs x 6 steps: after the last
+        fit(ToyObjective(), ToyData(), PARAMS, epochs=3, lr=PARAMS.lr, out_dir=tmp_path / "w",
+            state_dir=tmp_path / "s", config={"toy": 1}, progress=False, validation=validation)
+    assert not (tmp_path / "w").exists() and (tmp_path / "s" / checkpoint.STATE_FILE).is_file()
+
+
 # dash, /bin/sh on Debian, keeps itself as the trainer's parent for `sh -c CMD` (as DVC runs commands with
 # SHELL=/bin/sh); python's Popen is a runner without a shell, as bash's exec of a lone command gives.
 RUNNER = [sys.executable, "-c", "import subprocess, sys; subprocess.run(sys.argv[1:])"]
