@@ -37,7 +37,7 @@ from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
 from syn2real.precision import DTYPES
 from syn2real.precision import resolve as resolve_precision
-from syn2real.train import checkpoint, convergence, distributed
+from syn2real.train import card, checkpoint, convergence, distributed, guard
 from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
@@ -189,7 +189,7 @@ class _Run:
     def state(self) -> dict[str, Any]:
         return {"key": self.key, "epoch": self.epoch, "step_in_epoch": self.step_in_epoch,
                 "global_step": self.global_step, "objective": self.objective.state_dict(),
-                "optimizer": self.optimizer.state_dict(), "scheduler": self.scheduler.state_dict(),
+                "optimizer": checkpoint.optimizer_state(self.optimizer), "scheduler": self.scheduler.state_dict(),
                 "scaler": self.scaler.state_dict(), "rng": checkpoint.rng_state(), "curves": self.curves,
                 "pending": self.pending, "last": self.last, "losses": self.losses, "val": self.val}
 
@@ -332,16 +332,26 @@ def _epoch(run: _Run, dataset: Dataset, params: TrainParams, info: DistInfo, sta
         if (run.global_step % params.checkpoint_every == 0 or sigterm.raised) and info.main:
             checkpoint.save_state(state_dir, run.state())
         if sigterm.raised:
-            raise TrainingInterrupted(f"stopped by SIGTERM at step {run.global_step}; the state is saved in "
-                                      f"'{state_dir}'. Rerun the same command to resume.")
+            raise _interrupted(run, state_dir)
     bar.close()
     return seen
 
 
-def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
-        out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
-        summary: dict[str, Any] | None = None, criterion: Any = None,
-        validation: Validation | None = None) -> FitResult:
+def _interrupted(run: _Run, state_dir: Path) -> TrainingInterrupted:
+    return TrainingInterrupted(f"stopped by SIGTERM at step {run.global_step}; the state is saved in "
+                               f"'{state_dir}'. Rerun the same command to resume.")
+
+
+def fit(objective: Any, dataset: Dataset, params: TrainParams, **kwargs: Any) -> FitResult:
+    """`_fit` (its arguments below) holding the resume folder's lock: a second trainer on it stops at once."""
+    with guard.resume_lock(kwargs["state_dir"], enabled=distributed.current().main):
+        return _fit(objective, dataset, params, **kwargs)
+
+
+def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
+         out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
+         summary: dict[str, Any] | None = None, criterion: Any = None,
+         validation: Validation | None = None) -> FitResult:
     """Train `objective` on `dataset` and write the weights folder `out_dir` atomically.
 
     Args:
@@ -385,6 +395,8 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, l
             _validate(run, validation, epochs, info)
             if info.main:
                 checkpoint.save_state(state_dir, run.state())
+            if sigterm.raised:  # it came during validation or the state write: still no weights folder
+                raise _interrupted(run, Path(state_dir))
     wall = time.perf_counter() - t0
     result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
     if info.main:
@@ -440,7 +452,8 @@ def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params:
         write_text(tmp / "curves.tsv", curves_tsv(run.curves))
         if validation is not None and validation.measure is not None:
             write_text(tmp / "val.tsv", convergence.val_tsv(run.val, validation.metric))
-        write_json(tmp / "train.json", {
-            "steps": result.steps, "epochs": result.epochs, "final": result.final,
-            "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,
-            "train": dataclasses.asdict(params), "config": config, **summary})
+        record = {"steps": result.steps, "epochs": result.epochs, "final": result.final,
+                  "resumed_from_step": result.resumed_from_step, "world_size": distributed.current().world,
+                  "train": dataclasses.asdict(params), "config": config, **summary}
+        write_json(tmp / "train.json", record)
+        write_text(tmp / card.CARD_FILE, card.render(out_dir, record, run.optimizer.param_groups[0]["initial_lr"]))

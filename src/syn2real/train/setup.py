@@ -14,7 +14,7 @@ import torch
 from syn2real.config import load_params
 from syn2real.errors import UserError
 from syn2real.io import tree_digest, write_text
-from syn2real.train import distributed
+from syn2real.train import distributed, guard
 from syn2real.train.distributed import DistInfo
 from syn2real.train.loop import seed_everything
 
@@ -29,17 +29,22 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
                         help="resume state folder (default .cache/train/<ds>/<run>)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
     parser.add_argument("--plots", type=Path, default=None,
-                        help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot)")
+                        help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot) and as "
+                             "TensorBoard events to logs/tensorboard/<ds>/<run>")
     parser.add_argument("--seed", type=int, default=None,
                         help="train with this seed instead of train.seed (the seed replicates of dag.replicates)")
     return parser
 
 
 def publish_curves(args: argparse.Namespace) -> None:
-    """Copy the weights folder's curves.tsv to the DVC plots path (rank 0 only writes the weights)."""
+    """Copy the weights folder's curves.tsv to the DVC plots path, and write them for TensorBoard (rank 0)."""
+    from syn2real.train import tensorboard_events
+
     curves = args.out / "curves.tsv"
-    if args.plots is not None and curves.is_file():
-        write_text(args.plots, curves.read_text())
+    if args.plots is None or not curves.is_file() or os.environ.get("RANK", "0") != "0":
+        return
+    write_text(args.plots, curves.read_text())
+    tensorboard_events.write_events(args.out, tensorboard_events.run_logdir(args.out))
 
 
 def relaunch_under_torchrun(devices: int) -> None:
@@ -55,7 +60,8 @@ def relaunch_under_torchrun(devices: int) -> None:
 
 
 def start(args: argparse.Namespace) -> tuple[dict[str, Any], DistInfo, torch.device]:
-    """Validate params, join torchrun's process group, seed, pick the device."""
+    """Die with the runner, validate params, join torchrun's process group, seed, pick the device."""
+    guard.die_with_runner()  # a killed `dvc repro` / `snakemake` must not leave an orphan that writes weights
     params = load_params(args.params)
     if args.seed is not None:  # the whole run (data order, augmentation, init, resume key) follows it
         params = {**params, "train": dataclasses.replace(params["train"], seed=args.seed)}
@@ -73,7 +79,7 @@ def state_dir(args: argparse.Namespace) -> Path:
 def file_digest(*paths: Path) -> str:
     """Content hash of input files (index tables, weights) so changed inputs restart training. Snakemake's
     marker in folder outputs is left out, so both runners record the same digest."""
-    return tree_digest(*paths, skip=frozenset({"curves.tsv", "train.json", ".snakemake_timestamp"}))[:16]
+    return tree_digest(*paths, skip=frozenset({"curves.tsv", "train.json", "CARD.md", ".snakemake_timestamp"}))[:16]
 
 
 def sections(params: dict[str, Any], *names: str) -> dict[str, Any]:
