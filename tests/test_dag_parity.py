@@ -1,12 +1,14 @@
-"""dvc.yaml and the Snakefile declare the same DAG: stage names, commands, deps, outs and params keys."""
+"""dvc.yaml is the one description of the DAG: DVC's own expansion of it and the jobs Snakemake plans from it
+(the Snakefile reads it through syn2real.dag) agree on stage names, commands, deps, outs and params keys."""
 
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import pytest
 
-from conftest import copy_repo
+from conftest import REPO, copy_repo
 from syn2real import dag
 from syn2real.config import read_yaml
 from syn2real.stages import params_tool
@@ -25,12 +27,15 @@ def test_dvc_and_snakemake_declare_the_same_dag(graphs):
     assert not problems, "\n".join(problems)
 
 
-def test_every_stage_tracks_its_code_and_params(graphs):
+def test_every_stage_tracks_its_code_params_and_the_params_check(graphs):
     _, dvc_stages, _ = graphs
     for name, stage in dvc_stages.items():
-        assert any(d.startswith("src/syn2real/stages/") for d in stage.deps), f"{name} does not track its code"
-        if not name.startswith("world_figure"):
+        assert any(d.startswith("src/syn2real") for d in stage.deps), f"{name} does not track its code"
+        if name != "paper_map":
             assert stage.params, f"{name} tracks no params"
+        if name != "check_params":
+            assert "data/checked/params.txt" in stage.deps, f"{name} may run before params.yaml is checked"
+    assert dvc_stages["check_params"].params == {dag.WHOLE_FILE}
 
 
 def test_compare_names_every_kind_of_drift(graphs):
@@ -44,6 +49,31 @@ def test_compare_names_every_kind_of_drift(graphs):
     assert "stage tables only in dvc.yaml" in problems
     assert f"{name}: cmd differs" in problems
     assert "only dvc ['split.seed']" in problems
+
+
+def test_resolver_expands_foreach_matrix_and_params_like_dvc():
+    """Hand-checkable: a dict foreach keeps its keys, a matrix joins scalar values with '-', a whole-string
+    reference keeps its type, other references become text (booleans lower-case, as DVC writes them)."""
+    params = {"runs": {"a-x": {"ds": "a", "v": "x"}}, "seeds": [3, 4], "flag": True, "n": 2}
+    spec = {"stages": {
+        "t": {"foreach": "${runs}", "do": {"cmd": "t ${item.v} ${flag}", "outs": ["m/${item.ds}/${item.v}"],
+                                           "params": ["p.${item.v}"]}},
+        "s": {"matrix": {"v": ["x"], "seed": "${seeds}"}, "cmd": ["a ${item.seed}", "b ${n}"],
+              "deps": ["m/a"], "outs": [{"o/${item.v}-s${item.seed}.json": {"cache": False}}]}}}
+    stages = dag.resolve(spec, params)
+    assert sorted(stages) == ["s@x-3", "s@x-4", "t@a-x"]
+    assert stages["t@a-x"].cmd == "t x true" and stages["t@a-x"].params == ("p.x",)
+    assert stages["s@x-4"].cmd == "a 4 && b 2" and stages["s@x-4"].outs == ("o/x-s4.json",)
+    assert stages["s@x-3"].deps == ("m/a/x",)  # a folder of another stage's outputs stands for them
+    assert dag.kind_outputs(spec, params) == {"t": ["m/{ds}/{v}"], "s": ["o/{v}-s{seed}.json"]}
+
+
+def test_the_dag_description_is_small_and_each_stage_is_written_once():
+    lines = sum(len(p.read_text().splitlines()) for p in [REPO / "dvc.yaml", REPO / "Snakefile",
+                                                          *(REPO / "workflow/rules").glob("*")])
+    assert lines <= 492, lines
+    assert not (REPO / "workflow/rules").exists() or not any((REPO / "workflow/rules").iterdir())
+    assert len(re.findall(r"^rule ", (REPO / "Snakefile").read_text(), re.M)) == 1  # `all`; the rest from dvc.yaml
 
 
 def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(graphs, tmp_path):

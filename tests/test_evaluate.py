@@ -11,6 +11,7 @@ import torch
 from syn2real.errors import DataError, UserError
 from syn2real.evaluation import loading
 from syn2real.evaluation.inference import EvalProtocol, predict_depth, run_evaluation
+from syn2real.evaluation import baselines
 from syn2real.stages import evaluate as evaluate_stage
 
 PARAMS = str(Path(__file__).resolve().parents[1] / "params.yaml")
@@ -180,9 +181,9 @@ def test_constant_baseline_predicts_the_train_median_everywhere(tmp_path, fake_i
                                                                      for p in val_rows["depth_gt"])])))
     # an empty train split (no GT): the stand-in is the val split's median, and every prediction equals it
     samples.iloc[:0].to_csv(index / "train.csv", index=False)
-    assert evaluate_stage.constant_depth(index, "val") == pytest.approx(expected)
+    assert baselines.constant_depth(index, "val") == pytest.approx(expected)
     samples.to_csv(index / "train.csv", index=False)
-    assert evaluate_stage.constant_depth(index, "val") == pytest.approx(expected)  # same rows => same median
+    assert baselines.constant_depth(index, "val") == pytest.approx(expected)  # same rows => same median
     out = tmp_path / "c" / "nuscenes-constant-single.json"
     assert evaluate_stage.main(["--test", "nuscenes", "--split", "val", "--baseline", "constant", "--frames",
                                 "single", "--out", str(out), "--index", str(index), "--params", PARAMS]) == 0

@@ -9,7 +9,7 @@ import torch
 
 from syn2real.config import PriorParams
 from syn2real.errors import DataError
-from syn2real.stages.prior import accumulate_histogram, predicted_depths, prior_tsv, read_prior
+from syn2real.losses.dist_day import accumulate_histogram, predicted_depths, prior_tsv, read_prior
 
 PRIOR = PriorParams(num_bins=5, min_depth=0.0 + 3.5, max_depth=13.5, softness=0.05)  # L = 2, a = 0.1
 

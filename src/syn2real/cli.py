@@ -30,6 +30,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "tables": ("syn2real.stages.tables", "the paper's tables and figures from our metrics"),
     "calibration": ("syn2real.stages.calibration", "the world's calibration targets: paper, measured, met"),
     "predict": ("syn2real.stages.predict", "depth for your own images from a Manydepth-format folder"),
+    "paper_map": ("syn2real.stages.paper_map", "docs/paper_map.md: every equation of the paper -> its code"),
     "params": ("syn2real.stages.params_tool", "validate params.yaml or switch it to a profile"),
     "doctor": ("syn2real.stages.doctor", "versions, devices, dataset roots, DAG agreement"),
 }

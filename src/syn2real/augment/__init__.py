@@ -21,7 +21,10 @@ CONDITIONS = ("night", "rain")
 
 class Translator(Protocol):
     def translate(self, image: np.ndarray, condition: str, key: str) -> np.ndarray:
-        """uint8 (H, W, 3) daytime RGB -> uint8 (H, W, 3) synthetic `condition` RGB."""
+        """uint8 (H, W, 3) daytime RGB -> uint8 (H, W, 3) synthetic `condition` RGB.
+
+        Paper: Eq. (5)
+        """
 
 
 def to_float(image: np.ndarray) -> np.ndarray:

@@ -48,6 +48,8 @@ def depth_pseudo_label_loss(
 ) -> Tensor:
     """L_d = mean W · |D_s - D_t| / D_s, averaged over the given scales (paper Eq. 5; with W, Eq. 9).
 
+    Paper: Eq. (6)
+
     Args:
         d_student: student depth, (B, 1, H, W), or one such map per scale (any resolution each).
         d_teacher: teacher depth with the same shape(s); never receives a gradient.
@@ -71,6 +73,8 @@ def depth_pseudo_label_loss(
 
 def cost_volume_loss(cv_student: Tensor, cv_teacher: Tensor) -> Tensor:
     """L_cv = mean |cv_s - cv_t| over all elements (paper Eq. 6), zeros included as in the code.
+
+    Paper: Eq. (7)
 
     Args:
         cv_student: student cost volume, (B, bins, h, w).

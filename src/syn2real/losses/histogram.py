@@ -106,6 +106,8 @@ def soft_histogram(
 ) -> Tensor:
     """Differentiable histogram P(n) of all pixels of `depth` pooled together (paper Eq. 10).
 
+    Paper: Eq. (12), (14)
+
     Args:
         depth: depth maps of any shape, e.g. (B, 1, H, W); the whole batch gives one histogram.
         num_bins: N.
@@ -195,6 +197,8 @@ def kl_prior_loss(
     p_adv: Tensor, p_day: Tensor, direction: Literal["paper", "code"] = "paper", eps: float = KL_EPS
 ) -> Tensor:
     """L_dis^KL between the student's histogram on adverse images and the daytime prior.
+
+    Paper: Eq. (15)
 
     "paper" (Eq. 13): Σ_n P_adv log(P_adv / P_day), both floored at `eps` inside the logarithms. "code": the
     authors' `F.kl_div(P_adv.log(), P_day, reduction='mean')` = (1/N) Σ_n P_day log(P_day / P_adv) =

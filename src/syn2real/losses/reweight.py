@@ -23,6 +23,8 @@ def consistency_map(
 ) -> Tensor:
     """C = exp(-β |D_syn - D_day| / D_syn) (paper Eq. 7) or / D_day (the code, computed on disparities).
 
+    Paper: Eq. (9)
+
     Args:
         d_syn: depth of the frozen SA model, (B, 1, H, W), positive.
         d_day: depth of the frozen day model on the same image, (B, 1, H, W), positive.
@@ -46,6 +48,8 @@ def consistency_map(
 def reweight(confidence: Tensor, epsilon: float = EPSILON) -> Tensor:
     """W = C + ε (paper Eq. 8), in (ε, 1 + ε] for C in (0, 1].
 
+    Paper: Eq. (10)
+
     Args:
         confidence: C, (B, 1, H, W).
         epsilon: weight bias.
@@ -60,6 +64,8 @@ def reweighted_pseudo_label_loss(
     d_real: Maps, d_syn: Maps, weight: Maps | None, denominator: Denominator = "student"
 ) -> Tensor:
     """L_cd = mean W · |D_real - D_syn| / D_real (paper Eq. 9), averaged over scales.
+
+    Paper: Eq. (11)
 
     Args:
         d_real: student depth on real images, (B, 1, H, W) or one map per scale.

@@ -106,6 +106,8 @@ def match_features(current: Tensor, lookup: Tensor, T: Tensor, K: Tensor, inv_K:
                    mode: Mode, skip: Tensor | None = None) -> tuple[Tensor, Tensor]:
     """Manydepth's low-level cost volume with missing bins filled by the worst per-pixel cost.
 
+    Paper: Eq. (1)
+
     Args:
         current: current-frame features, (B, C, h, w).
         lookup: lookup-frame features, (B, C, h, w).

@@ -50,6 +50,8 @@ class Syn2RealModel(nn.Module):
                      previous: bool | Tensor = True) -> tuple[Tensor, Tensor, Tensor]:
         """Relative pose between a source frame and the target (current) frame, as Manydepth.
 
+        Paper: Eq. (2)
+
         Args:
             source: source frame (B, 3, H, W) in [0, 1].
             target: target/current frame (B, 3, H, W).
@@ -74,6 +76,8 @@ class Syn2RealModel(nn.Module):
                       zero_pose: Tensor | None = None, static_camera: Tensor | None = None, need_hl: bool = False,
                       hl_edge_mask: Literal["fixed", "official"] = "fixed") -> dict[Any, Any]:
         """Multi-frame depth of `image` matched against `lookup` (frame -1).
+
+        Paper: Eq. (3)
 
         Args:
             image: current frame (B, 3, H, W) in [0, 1].

@@ -31,6 +31,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--sa", required=True, type=Path, help="SA model weights folder (e.g. models/<ds>/sa-cv)")
     ap.add_argument("--out-dir", required=True, type=Path, help="figure folder, reports/figures")
     ap.add_argument("--gap", required=True, type=Path, help="gap JSON, reports/metrics/<ds>/gap.json")
+    ap.add_argument("--distributions", required=True, type=Path,
+                    help="Fig. 3c-d PNG: day and SA predicted-depth distributions on the train split")
     ap.add_argument("--rows", type=int, default=3, help="oracle frames shown / consistency rows per condition")
     ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--device", default=None, help="torch device, e.g. cpu or cuda (default: cuda if present)")
@@ -40,7 +42,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 def make_translate(params: dict, index: Path, size: tuple[int, int]) -> Any:
     """Φ_aug as the pair stage builds it (the learned translator is refitted on the train split)."""
     from syn2real.data.dataset import load_index
-    from syn2real.stages.pair import make_translator
+    from syn2real.augment.factory import make_translator
 
     pair = params["pair"]
     train, root = load_index(index, "train", require_rows=pair.translator == "learned")
@@ -52,7 +54,7 @@ def gap_stage(args: argparse.Namespace, params: dict, model: Any, device: torch.
     from syn2real.data.index import GT_COLUMN
     from syn2real.evaluation.loading import network_size
     from syn2real.report import analysis
-    from syn2real.stages.evaluate import _protocol
+    from syn2real.evaluation.baselines import protocol_for
 
     data = params["data"]
     translate = make_translate(params, args.index, (data.height, data.width))
@@ -61,7 +63,7 @@ def gap_stage(args: argparse.Namespace, params: dict, model: Any, device: torch.
                                          network_size(model, params), GT_COLUMN.get(args.dataset, "depth"))
     predict = analysis.model_predictor(model, device, params["evaluate"].precision)
     preds = analysis.predict_oracle(frames, predict)
-    gap = analysis.summarize_gap(analysis.score_oracle(frames, preds, _protocol(params, args.dataset)))
+    gap = analysis.summarize_gap(analysis.score_oracle(frames, preds, protocol_for(params, args.dataset)))
     return frames, preds, gap
 
 
@@ -91,6 +93,17 @@ def consistency_rows(args: argparse.Namespace, params: dict, day: Any, sa: Any, 
              **{k: v[i, 0].cpu().numpy() for k, v in maps.items()}} for i in range(len(images))]
 
 
+def draw_distributions(args: argparse.Namespace, params: dict, models: dict[str, Any], device: torch.device) -> None:
+    """Paper Fig. 3c-d: each model's predicted-depth distribution per condition on the train split."""
+    from syn2real.data.dataset import load_index
+    from syn2real.losses.dist_day import condition_histograms
+    from syn2real.report.distributions import draw_depth_distributions
+
+    table, root = load_index(args.index, "train")
+    hists = {name: condition_histograms(model, table, root, params, device) for name, model in models.items()}
+    draw_depth_distributions(hists, params["prior"], args.distributions, args.dataset)
+
+
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
     if args.rows < 1:
@@ -102,7 +115,7 @@ def main(argv: list[str]) -> int:
     device = (torch.device(args.device) if args.device else default_device(DistInfo()))
     day, sa = (load_model(p, params, device) for p in (args.day, args.sa))
     if params["data"].source == "real":  # real data has no paired oracle: no gap, but the C maps still apply
-        from syn2real.stages.world_figure import draw_placeholder
+        from syn2real.report.placeholder import draw_placeholder
 
         gap = {}
         gap_json = {"available": False, "reason": "data.source is real: no paired oracle to measure the gap on"}
@@ -115,6 +128,7 @@ def main(argv: list[str]) -> int:
     panels = consistency_rows(args, params, day, sa, device)
     ra = params["train_ra"]
     analysis.draw_consistency_maps(panels, args.out_dir / "consistency_maps.png", ra.beta, ra.denominator)
+    draw_distributions(args, params, {"day": day, "SA": sa}, device)
     write_json(args.gap, gap_json)  # last: the metric marks the stage as done
     for cond, entry in gap.items():
         if cond != "day":

@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from syn2real.augment import ClassicalTranslator, ExternalTranslator, Translator
-from syn2real.config import DATASETS, PairParams, load_params
+from syn2real.augment import Translator
+from syn2real.augment.factory import make_translator
+from syn2real.config import DATASETS, load_params
 from syn2real.data.dataset import FRAME_COLUMN, load_index, read_rgb, resize
 from syn2real.data.paired import MANIFEST_COLUMNS, paired_relpath
 from syn2real.errors import DataError
@@ -35,26 +36,6 @@ def dataset_conditions(index_dir: Path) -> set[str]:
     """Conditions present in any split of the dataset (from meta.json counts)."""
     meta = json.loads((index_dir / "meta.json").read_text())
     return {c for per_split in meta["counts"].values() for c in per_split}
-
-
-def _load(root: Path, rels: list[str], size: tuple[int, int]) -> list[np.ndarray]:
-    return [resize(read_rgb(root / rel), *size) for rel in rels]
-
-
-def make_translator(params: PairParams, root: Path, train: pd.DataFrame, conditions: list[str],
-                    size: tuple[int, int]) -> Translator:
-    """The translator chosen by `pair.translator` (the learned one is trained here, on the train split)."""
-    if params.translator == "classical":
-        return ClassicalTranslator(params.seed)
-    if params.translator == "external":
-        return ExternalTranslator(root, params.external_root)  # md4all layout: augment.external_path
-    from syn2real.augment.learned import LearnedTranslator
-
-    day = _load(root, sorted(set(train.loc[train["condition"] == "day", "image"])), size)
-    adverse = {c: _load(root, sorted(set(train.loc[train["condition"] == c, "image"])), size)
-               for c in conditions}
-    return LearnedTranslator.fit(day, adverse, epochs=params.learned_epochs, size=params.learned_size,
-                                 seed=params.seed)
 
 
 def translate_all(translator: Translator, root: Path, frames: list[str], conditions: list[str],

@@ -51,10 +51,15 @@ def main(argv: list[str]) -> int:
     parser.add_argument("profiles", nargs="*", type=Path, help="override files merged in order")
     parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--stamp", type=Path, default=None,
+                        help="check: also write this file, whose content is the same whenever the params are "
+                             "valid (stage check_params: every stage depends on it, so it runs first)")
     args = parser.parse_args(argv)
     base = read_yaml(args.params)
     if args.action == "check":
         validate_all(base)
+        if args.stamp:
+            write_text(args.stamp, "params valid\n")
         print(f"{args.params}: all sections valid.")
         return 0
     overrides = [read_yaml(p) for p in args.profiles]

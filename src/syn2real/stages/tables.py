@@ -14,10 +14,11 @@ import argparse
 from pathlib import Path
 
 from syn2real.config import load_params
-from syn2real.io import atomic_path
+from syn2real.io import atomic_path, write_json
 from syn2real.errors import DataError
 from syn2real.evaluation.aggregate import condition_groups
 from syn2real.report import calibration, claims, ranges
+from syn2real.report.headline import headline
 from syn2real.report.figures import FIGURE_RUNS, qualitative_figure
 from syn2real.report.significance import render, significance_frame
 from syn2real.report.specs import TABLES
@@ -36,6 +37,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--calibration", action="store_true",
                     help="also write calibration.md / .csv into --out: the world's calibration targets (params "
                          "`calibration`) against the metrics (syn2real.report.calibration)")
+    ap.add_argument("--headline", default=None,
+                    help="also write this JSON: test AbsRel / RMSE / delta1 per condition of the Table 1 and 4 "
+                         "rows (the DVC metrics that `dvc exp show` and `dvc metrics diff` print)")
     ap.add_argument("--params", default="params.yaml")
     return ap.parse_args(argv)
 
@@ -87,6 +91,9 @@ def main(argv: list[str]) -> int:
         rows = calibration.calibration_rows(params, metrics_dir)
         for path in calibration.write_calibration(rows, out_dir / "calibration.md"):
             print(f"wrote {path} ({calibration.summary(rows)})")
+    if args.headline:
+        write_json(Path(args.headline), headline(metrics_dir))
+        print(f"wrote {args.headline}")
     if args.figures:
         out = Path(args.figures) / "qualitative.png"
         files = figure_inputs(metrics_dir, args.figure_test, args.figure_frames)

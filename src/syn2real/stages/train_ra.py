@@ -8,7 +8,7 @@ import torch
 
 from syn2real.config import ParamsError
 from syn2real.data.dataset import DepthDataset, load_index
-from syn2real.stages.prior import read_prior
+from syn2real.losses.dist_day import read_prior
 from syn2real.train import setup
 from syn2real.train.loop import fit
 from syn2real.train.objectives.ra import RAObjective

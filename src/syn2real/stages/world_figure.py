@@ -13,6 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from syn2real.report.placeholder import draw_placeholder
 from syn2real.config import CONDITIONS, load_params
 from syn2real.errors import DataError
 from syn2real.io import atomic_path
@@ -74,20 +75,6 @@ def draw(samples: dict[str, dict], out: Path) -> None:
                 ax.set_yticks([])
         axes[2 * r + 1, 0].set_ylabel("1 / depth", fontsize=8)
     fig.tight_layout(pad=0.3)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=110, format="png", metadata={"Software": None})
-    plt.close(fig)
-
-
-def draw_placeholder(out: Path, text: str) -> None:
-    """A small PNG holding only `text` (the DVC/Snakemake output must exist)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(4, 1))
-    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=8)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=110, format="png", metadata={"Software": None})
     plt.close(fig)

@@ -5,4 +5,5 @@ resources:
   - gpu=1
 printshellcmds: true
 rerun-incomplete: true
+rerun-triggers: [params, input, software-env, code]   # by content, not file times (see profiles/default)
 keep-going: false

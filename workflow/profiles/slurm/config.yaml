@@ -7,6 +7,7 @@ jobs: 32                      # jobs in the queue at once
 latency-wait: 60              # seconds to wait for outputs on a shared filesystem
 restart-times: 1              # requeue a failed job once (training resumes from its last checkpoint)
 rerun-incomplete: true
+rerun-triggers: [params, input, software-env, code]   # by content, not file times (see profiles/default)
 printshellcmds: true
 default-resources:
   slurm_account: "your-account"

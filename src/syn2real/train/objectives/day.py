@@ -65,7 +65,10 @@ def init_disparity_bias(decoder: torch.nn.Module, depth: float, min_depth: float
 
 
 class DayObjective(ModuleObjective):
-    """Manydepth + mono teacher + md4all velocity on daytime video (batch keys of docs/contracts.md)."""
+    """Manydepth + mono teacher + md4all velocity on daytime video (batch keys of docs/contracts.md).
+
+    Paper: Eq. (4)
+    """
 
     def __init__(self, model: Any, p: TrainDayParams, *, num_scales: int, min_depth: float, max_depth: float,
                  height: int, width: int, compile_losses: bool = False) -> None:

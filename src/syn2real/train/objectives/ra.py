@@ -30,7 +30,10 @@ GAN_BETAS = (0.5, 0.999)  # pix2pix/CycleGAN discriminator Adam
 
 
 class RAObjective(ModuleObjective):
-    """Student on real images of all conditions against frozen Φ_syn (pseudo-labels) and Φ_day (for C)."""
+    """Student on real images of all conditions against frozen Φ_syn (pseudo-labels) and Φ_day (for C).
+
+    Paper: Eq. (16)
+    """
 
     def __init__(self, student: Any, sa: Any, day: Any, p: TrainRAParams, variant: RAVariant, *,
                  prior: PriorParams, dist_day: Tensor | None, num_scales: int, cv_edge_mask: str,

@@ -75,7 +75,10 @@ def pose_terms(student: dict, teacher: dict, weight: float) -> dict[str, Tensor]
 
 
 def distill_terms(student: dict, teacher: dict, w: SAVariant, num_scales: int) -> dict[str, Tensor]:
-    """Weighted L_d, L_cv, L_T (rot + trans) and L_feat of a student against a frozen teacher."""
+    """Weighted L_d, L_cv, L_T (rot + trans) and L_feat of a student against a frozen teacher.
+
+    Paper: Eq. (8)
+    """
     zero = student[("depth", 0)].new_zeros((), dtype=torch.float32)
     terms = {"depth": w.w_d * distill.depth_pseudo_label_loss(depths(student, num_scales),
                                                               depths(teacher, num_scales))}
