@@ -176,9 +176,9 @@ def test_stage_writes_both_figures_and_the_gap_metric(tiny_world, capsys):
     out, gap_path = root / "figures", root / "metrics" / "gap.json"
     argv = ["--dataset", "nuscenes", "--raw", str(raw), "--index", str(index), "--day", str(root / "day"),
             "--sa", str(root / "sa-cv"), "--out-dir", str(out), "--gap", str(gap_path), "--rows", "2",
-            "--params", str(params_path)]
+            "--params", str(params_path), "--distributions", str(out / "depth_distributions.png")]
     assert figures.main(argv) == 0
-    for name in ("synthetic_vs_real.png", "consistency_maps.png"):
+    for name in ("synthetic_vs_real.png", "consistency_maps.png", "depth_distributions.png"):
         img = cv2.imread(str(out / name))
         assert img is not None and img.shape[0] > 100 and img.std() > 1.0
     gap = json.loads(gap_path.read_text())

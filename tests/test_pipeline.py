@@ -65,7 +65,7 @@ def runs(module_tmp):
     # Side by side: most of a tiny stage is single-threaded Python start-up, and each tool still gives torch
     # the same thread count as alone, so the outputs stay bit-identical.
     dvc_log, smk_log = run_together([(["dvc", "repro"], dvc_root),
-                                     (["snakemake", "--cores", "2"], smk_root)])  # smk: target `all`, every output
+                                     (["snakemake", "--cores", "2", "tables"], smk_root)])  # as the README says
     return dvc_root, smk_root, dvc_log, smk_log
 
 
@@ -90,8 +90,10 @@ def test_every_stage_ran_and_wrote_metrics(runs):
 
 
 def test_snakemake_report_holds_the_tables_and_figures(runs):
+    """The README's two commands, exactly: `snakemake --cores 2 tables` (the fixture), then the report."""
     smk_root = runs[1]
     run(["snakemake", "--cores", "2", "--report", "report.html"], smk_root)
+    assert "Undefined substitution" not in (smk_root / "report.html").read_text(errors="replace")
     html = (smk_root / "report.html").read_text(errors="replace")
     for name in ("qualitative.png", "consistency_maps.png", "synthetic_vs_real.png", "world_samples.png",
                  "table1.csv", "table4.csv", "tableS1.csv", "Tables", "Figures"):
@@ -112,7 +114,7 @@ def stale_dvc_stages(root: Path) -> set[str]:
 
 
 def stale_snakemake_rules(root: Path) -> dict[str, int]:
-    log = run(["snakemake", "--cores", "2", "-n"], root)
+    log = run(["snakemake", "--cores", "2", "-n", "tables"], root)
     rows = re.findall(r"^(\w+)\s+(\d+)$", log, flags=re.M)
     return {rule: int(n) for rule, n in rows if rule not in ("total", "all")}
 
@@ -122,11 +124,12 @@ def test_one_param_change_reruns_exactly_its_readers(runs):
     for root in (dvc_root, smk_root):
         run(["syn2real", "params", "use", "--set", "train_ra.beta=2.0"], root)
     # train_ra.beta is read by the RA training and by the consistency-map figure (C uses beta), nothing else.
-    assert stale_dvc_stages(dvc_root) == {"train_ra@nuscenes-ra-full", "figures@nuscenes"}
+    # check_params tracks the whole file and reruns, but writes the same content: nothing downstream reruns for it
+    assert stale_dvc_stages(dvc_root) == {"check_params", "train_ra@nuscenes-ra-full", "figures@nuscenes"}
     assert stale_snakemake_rules(smk_root) == {"train_ra": 1, "evaluate": 2, "figures": 1, "tables": 1}
     log = run(["dvc", "repro"], dvc_root)
     ran = set(re.findall(r"Running stage '([^']+)'", log))
-    assert ran == {"train_ra@nuscenes-ra-full", "figures@nuscenes", "evaluate@nuscenes-nuscenes-ra-full-single",
+    assert ran == {"check_params", "train_ra@nuscenes-ra-full", "figures@nuscenes", "evaluate@nuscenes-nuscenes-ra-full-single",
                    "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"}
 
 
@@ -144,8 +147,9 @@ def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
     beta = params_diff["params.yaml"]["train_ra.beta"]
     assert (beta["old"], beta["new"]) == (2.0, 3.0)
     metrics_diff = json.loads(run(["dvc", "metrics", "diff", "--json"], dvc_root))
-    changed = {path for path in metrics_diff if "ra-full" in path}
-    assert changed, f"no ra-full metric changed: {sorted(metrics_diff)}"
+    assert list(metrics_diff) == ["reports/headline.json"], sorted(metrics_diff)  # headline only, one screen
+    changed = {key for key in metrics_diff["reports/headline.json"] if "ra-full" in key}
+    assert changed, f"no ra-full headline metric changed: {metrics_diff}"
     plots = run(["dvc", "plots", "diff", "--json"], dvc_root)
     assert "ra-full" in plots
     # Snakemake: --config overrides one key over params.yaml; the plan reruns only the readers of that key
@@ -162,17 +166,32 @@ def test_seed_replicates_rerun_nothing_that_ran_and_give_mean_and_std(runs):
         run(["syn2real", "params", "use", "--set", "dag.replicates.seeds=[7]"], root)
     replicate = {"train_sa_seed@nuscenes-sa-cv-7", "train_ra_seed@nuscenes-ra-full-7",
                  "evaluate_seed@nuscenes-ra-full-single-7"}
-    assert stale_dvc_stages(dvc_root) == replicate | {"tables"}
+    assert stale_dvc_stages(dvc_root) == replicate | {"check_params", "tables"}
     planned = stale_snakemake_rules(smk_root)
     assert {r: planned.get(r) for r in ("train_sa_seed", "train_ra_seed", "evaluate_seed", "train_day",
                                         "train_sa", "prior")} == {
         "train_sa_seed": 1, "train_ra_seed": 1, "evaluate_seed": 1, "train_day": None, "train_sa": None,
         "prior": None}
     log = run(["dvc", "repro"], dvc_root)
-    assert set(re.findall(r"Running stage '([^']+)'", log)) == replicate | {"tables"}
+    assert set(re.findall(r"Running stage '([^']+)'", log)) == replicate | {"check_params", "tables"}
     weights = dvc_root / "models/nuscenes"
     assert (weights / "ra-full-s7/depth.pth").read_bytes() != (weights / "ra-full/depth.pth").read_bytes()
     table1 = (dvc_root / "reports/tables/table1.md").read_text()
     assert "sample std over up to 2 training seeds" in table1
     row = next(line for line in table1.splitlines() if line.startswith("| Ours-Single (ra-full)"))  # † marks an unconverged model
     assert row.count("±") == 12, row  # 3 conditions x 4 metrics, each mean ± std over the two seeds
+
+
+def test_a_params_typo_stops_both_runners_before_any_output_is_deleted(runs):
+    """A tracked key given a wrong type makes train_ra stale; the check (DVC: stage check_params, first in
+    the DAG; Snakemake: at parse time) stops the run with the project's message and the outputs stay."""
+    dvc_root, smk_root, _, _ = runs
+    for root in (dvc_root, smk_root):
+        weights = root / "models/nuscenes/ra-full/depth.pth"
+        before, params = weights.read_bytes(), (root / "params.yaml").read_text()
+        (root / "params.yaml").write_text(params.replace("  beta: ", "  beta: 2.O  #", 1))
+        cmd = ["dvc", "repro"] if root == dvc_root else ["snakemake", "--cores", "2", "tables"]
+        done = subprocess.run(cmd, cwd=root, env=ENV, capture_output=True, text=True, timeout=300)
+        (root / "params.yaml").write_text(params)
+        assert done.returncode != 0 and "train_ra.beta" in done.stdout + done.stderr, done.stdout[-2000:]
+        assert weights.read_bytes() == before, f"{cmd[0]} touched the weights before checking params"

@@ -112,7 +112,7 @@ def test_every_stage_ran_on_the_real_folders(nuscenes_dag):
     assert len(list((repo / "reports" / "tables").glob("table*.*"))) == 15
     assert (repo / "reports" / "tables" / "significance.md").is_file()
     for fig in ("figures/nuscenes/synthetic_vs_real.png", "figures/nuscenes/consistency_maps.png",
-                "figures/qualitative.png", "figures/depth_distributions_nuscenes.png"):
+                "figures/qualitative.png", "figures/nuscenes/depth_distributions.png"):
         assert cv2.imread(str(repo / "reports" / fig)) is not None, fig
     ds = json.loads((repo / "reports/metrics/drivingstereo/nuscenes-ra-full-single.json").read_text())
     assert {g: ds[g]["count"] for g in ("rain", "fog")} == {"rain": 2, "fog": 2}
