@@ -11,10 +11,11 @@ from syn2real.config import validate_all
 configfile: "params.yaml"
 report: "workflow/report/workflow.rst"
 
-validate_all(config)  # a typo in params.yaml stops here, before any output is touched
+PARAMS = dag.typed(config)
+validate_all(PARAMS)  # a typo in params.yaml stops here, before any output is touched
 DVC = dag.load_dvc_yaml(".")
-STAGES = dag.resolve(DVC, config)
-PATTERNS = dag.kind_outputs(DVC, config)
+STAGES = dag.resolve(DVC, PARAMS)
+PATTERNS = dag.kind_outputs(DVC, PARAMS)
 
 # Cluster resources per stage kind (profiles map them to partitions); training takes one GPU.
 RESOURCES = {kind: {"gpu": 1} for kind in ("train_day", "train_sa", "train_sa_seed", "train_ra", "train_ra_seed")}
@@ -60,7 +61,7 @@ def constraints(kind):
 def tracked(find):
     """The params values a job reads (dotted key -> value), so a changed value reruns exactly its readers."""
     keys = lambda wc: [k for k in find(wc).params if k != dag.WHOLE_FILE]
-    return lambda wc: {k: dag.lookup(k, config) for k in keys(wc)}
+    return lambda wc: {k: dag.lookup(k, PARAMS) for k in keys(wc)}
 
 
 for kind, patterns in PATTERNS.items():

@@ -52,6 +52,22 @@ def lookup(expr: str, context: Mapping[str, Any]) -> Any:
     return node
 
 
+def typed(config: Any) -> Any:
+    """Snakemake's config with `--config` values typed: `--config 'train_ra={beta: 5.0}'` gives the string
+    '5.0' inside a mapping; YAML reads it back as the float params.yaml would hold."""
+    if isinstance(config, dict):
+        return {k: typed(v) for k, v in config.items()}
+    if isinstance(config, list):
+        return [typed(v) for v in config]
+    if isinstance(config, str):
+        try:
+            value = yaml.safe_load(config)
+        except yaml.YAMLError:
+            return config
+        return value if isinstance(value, (int, float, bool)) or value is None else config
+    return config
+
+
 def _to_str(value: Any) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 
