@@ -22,7 +22,10 @@ CONDITIONS = TRANSLATED  # the conditions pair.conditions may name
 
 class Translator(Protocol):
     def translate(self, image: np.ndarray, condition: str, key: str) -> np.ndarray:
-        """uint8 (H, W, 3) daytime RGB -> uint8 (H, W, 3) synthetic `condition` RGB."""
+        """uint8 (H, W, 3) daytime RGB -> uint8 (H, W, 3) synthetic `condition` RGB.
+
+        Paper: Eq. (5)
+        """
 
 
 def to_float(image: np.ndarray) -> np.ndarray:

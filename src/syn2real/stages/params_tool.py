@@ -54,6 +54,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
     parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema: where to write it")
+    parser.add_argument("--stamp", type=Path, default=None,
+                        help="check: also write this file, whose content is the same whenever the params are "
+                             "valid (stage check_params: every stage depends on it, so it runs first)")
     args = parser.parse_args(argv)
     if args.action == "schema":
         write_json(args.out, params_schema())
@@ -64,6 +67,8 @@ def main(argv: list[str]) -> int:
         missing = missing_files(parse_params(base))
         if missing:
             raise ParamsError(" ".join(missing))
+        if args.stamp:
+            write_text(args.stamp, "params valid\n")
         print(f"{args.params}: all sections valid.")
         return 0
     overrides = [read_yaml(p) for p in args.profiles]
