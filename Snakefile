@@ -13,6 +13,7 @@ report: "workflow/report/workflow.rst"
 
 PARAMS = dag.typed(config)
 validate_all(PARAMS)  # a typo in params.yaml stops here, before any output is touched
+dag.hand_down_overrides(PARAMS, "params.yaml")  # --config / --configfile reach the stage commands too
 DVC = dag.load_dvc_yaml(".")
 STAGES = dag.resolve(DVC, PARAMS)
 PATTERNS = dag.kind_outputs(DVC, PARAMS)

@@ -95,3 +95,24 @@ def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(gra
     assert "--seed 12" in ra12.cmd
     changed = [n for n in base_dvc if base_dvc[n] != dvc_stages[n]]
     assert changed == ["tables"], changed
+
+
+def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):
+    """`--config` / `--configfile` values are handed to the stages (they read params.yaml otherwise)."""
+    import yaml
+
+    from syn2real import dag
+    from syn2real.config import PARAMS_ENV, default_params_path, load_params
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv(PARAMS_ENV, raising=False)
+    on_disk = yaml.safe_load((REPO / "params.yaml").read_text())
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(on_disk, sort_keys=False))
+    assert dag.hand_down_overrides(on_disk, "params.yaml") is None
+    assert default_params_path() == "params.yaml"
+    changed = {**on_disk, "train_ra": {**on_disk["train_ra"], "beta": 5.0}}
+    path = dag.hand_down_overrides(changed, "params.yaml")
+    assert path is not None and default_params_path() == str(path)
+    assert load_params(default_params_path())["train_ra"].beta == 5.0
+    assert load_params("params.yaml")["train_ra"].beta == on_disk["train_ra"]["beta"]  # the file is untouched
+    assert dag.hand_down_overrides(on_disk, "params.yaml") is None and PARAMS_ENV not in __import__("os").environ

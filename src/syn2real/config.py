@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import os
 import types
 import typing
 from pathlib import Path
@@ -41,6 +42,14 @@ NETWORK_MULTIPLE, NETWORK_MIN_SIDE = 32, 64
 # Run, variant and evaluation names become DVC stage names, Snakemake wildcards and paths.
 NAME_PATTERN = r"^[a-z0-9][a-z0-9_-]*$"
 SCHEMA_PATH = Path("workflow/schemas/params.schema.json")
+# Set by the Snakefile (in its own process, inherited by its jobs) when --config / --configfile make the
+# effective params differ from params.yaml: the stage commands then read the file it names.
+PARAMS_ENV = "SYN2REAL_PARAMS"
+
+
+def default_params_path() -> str:
+    """`params.yaml`, or the effective params file a runner handed down through SYN2REAL_PARAMS."""
+    return os.environ.get(PARAMS_ENV) or "params.yaml"
 IMAGENET_FILES = {18: "resnet18-f37072fd.pth", 50: "resnet50-0676ba61.pth"}  # torchvision IMAGENET1K_V1
 IMAGENET_URL = "https://download.pytorch.org/models/"
 

@@ -68,6 +68,27 @@ def typed(config: Any) -> Any:
     return config
 
 
+def hand_down_overrides(params: dict, params_file: str | Path,
+                        effective: str | Path = ".snakemake/syn2real/params.yaml") -> Path | None:
+    """Make the stage commands read Snakemake's effective config when --config / --configfile changed it.
+
+    The commands read params.yaml (they are DVC's too); without this an override would change Snakemake's
+    plan but not what the stages compute. The effective params go to `effective`, whose path reaches the jobs
+    through SYN2REAL_PARAMS in this process's environment (jobs inherit it). Returns that path, or None
+    when the config equals `params_file` (nothing to hand down: the variable is cleared).
+    """
+    from syn2real.config import PARAMS_ENV, read_yaml
+
+    if params == read_yaml(Path(params_file)):
+        os.environ.pop(PARAMS_ENV, None)
+        return None
+    path = Path(effective)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(params, sort_keys=False))
+    os.environ[PARAMS_ENV] = str(path)
+    return path
+
+
 def _to_str(value: Any) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from syn2real.config import load_params
+from syn2real.config import load_params, default_params_path
 from syn2real.errors import UserError
 from syn2real.report.calibration import calibration_rows, measured_text, summary, write_calibration
 
@@ -21,7 +21,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--metrics", required=True, type=Path, help="metrics folder, reports/metrics")
     ap.add_argument("--out", required=True, type=Path,
                     help="markdown table, e.g. reports/tables/calibration.md (the CSV goes next to it)")
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--params", default=default_params_path())
     args = ap.parse_args(argv)
     if args.out.suffix == ".csv":
         raise UserError(f"--out {args.out} names the CSV; pass the markdown path (the CSV is written next to it).")

@@ -19,7 +19,7 @@ import torch
 
 from syn2real.train.distributed import DistInfo, default_device
 
-from syn2real.config import load_params
+from syn2real.config import load_params, default_params_path
 from syn2real.errors import DataError, UserError
 from syn2real.evaluation.aggregate import aggregate_rows, condition_groups, format_table
 from syn2real.evaluation.baselines import baseline_model, protocol_for
@@ -40,7 +40,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--frames", required=True, choices=FRAMES)
     ap.add_argument("--out", required=True, help="metrics JSON path (the .tsv and .samples.npz go beside it)")
     ap.add_argument("--index", default=None, help="index folder (default: data/index/<test>)")
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--params", default=default_params_path())
     ap.add_argument("--device", default=None, help="torch device, e.g. cpu or cuda (default: cuda if present)")
     return ap.parse_args(argv)
 

@@ -15,7 +15,7 @@ import torch
 
 from syn2real.train.distributed import DistInfo, default_device
 
-from syn2real.config import DATASETS, load_params
+from syn2real.config import DATASETS, load_params, default_params_path
 from syn2real.errors import DataError, UserError
 from syn2real.io import write_json
 
@@ -34,7 +34,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--distributions", required=True, type=Path,
                     help="Fig. 3c-d PNG: day and SA predicted-depth distributions on the train split")
     ap.add_argument("--rows", type=int, default=3, help="oracle frames shown / consistency rows per condition")
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--params", default=default_params_path())
     ap.add_argument("--device", default=None, help="torch device, e.g. cpu or cuda (default: cuda if present)")
     return ap.parse_args(argv)
 

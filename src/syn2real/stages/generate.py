@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from syn2real.config import CONDITIONS, DATASETS, load_params
+from syn2real.config import CONDITIONS, DATASETS, load_params, default_params_path
 from syn2real.errors import UserError
 from syn2real.io import atomic_path, write_json
 
@@ -63,7 +63,7 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="syn2real generate", description=__doc__.splitlines()[0])
     parser.add_argument("--dataset", required=True, choices=DATASETS)
     parser.add_argument("--out", required=True, type=Path, help="output folder, e.g. data/raw/<dataset>")
-    parser.add_argument("--params", default="params.yaml", help="params file (default: params.yaml)")
+    parser.add_argument("--params", default=default_params_path(), help="params file (default: params.yaml)")
     args = parser.parse_args(argv)
     params = load_params(args.params)
     if params["data"].source == "real":

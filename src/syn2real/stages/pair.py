@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from syn2real.augment import Translator
 from syn2real.augment.factory import make_translator
-from syn2real.config import DATASETS, load_params
+from syn2real.config import DATASETS, load_params, default_params_path
 from syn2real.data.dataset import FRAME_COLUMN, load_index, read_rgb, resize
 from syn2real.data.paired import MANIFEST_COLUMNS, paired_relpath
 from syn2real.errors import DataError
@@ -60,7 +60,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--dataset", required=True, choices=DATASETS)
     parser.add_argument("--index", required=True, type=Path, help="split output, data/index/<ds>")
     parser.add_argument("--out", required=True, type=Path, help="paired folder, data/paired/<ds>")
-    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--params", default=default_params_path())
     args = parser.parse_args(argv)
     params = load_params(args.params)
     pair, size = params["pair"], (params["data"].height, params["data"].width)

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from syn2real.config import (SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
+from syn2real.config import (default_params_path, SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
                               parse_params, read_yaml, validate_all)
 from syn2real.io import write_json, write_text
 
@@ -52,7 +52,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("action", choices=["check", "use", "schema"])
     parser.add_argument("profiles", nargs="*", type=Path, help="override files merged in order")
     parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--params", type=Path, default=Path(default_params_path()))
     parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema: where to write it")
     parser.add_argument("--stamp", type=Path, default=None,
                         help="check: also write this file, whose content is the same whenever the params are "

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from syn2real.config import load_params
+from syn2real.config import load_params, default_params_path
 from syn2real.errors import DataError
 from syn2real.io import write_text
 
@@ -18,7 +18,7 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="syn2real prior", description=__doc__.splitlines()[0])
     for flag in ("--dataset", "--index", "--day", "--out"):
         parser.add_argument(flag, required=True)
-    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--params", default=default_params_path())
     args = parser.parse_args(argv)
     params = load_params(args.params)
     from syn2real.data.dataset import load_index

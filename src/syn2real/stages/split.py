@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from syn2real.config import DATASETS, load_params
+from syn2real.config import DATASETS, load_params, default_params_path
 from syn2real.data.index import INDEX_COLUMNS, SPLITS, counts, counts_table
 from syn2real.errors import DataError
 from syn2real.io import atomic_path, tree_digest
@@ -98,7 +98,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--dataset", required=True, choices=DATASETS)
     parser.add_argument("--raw", required=True, type=Path, help="generate output, data/raw/<ds>")
     parser.add_argument("--out", required=True, type=Path, help="index folder, data/index/<ds>")
-    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--params", default=default_params_path())
     args = parser.parse_args(argv)
     params = load_params(args.params)
     with atomic_path(args.out, directory=True) as tmp:

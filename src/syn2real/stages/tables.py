@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from syn2real.config import load_params
+from syn2real.config import load_params, default_params_path
 from syn2real.io import atomic_path, write_json
 from syn2real.errors import DataError
 from syn2real.evaluation.aggregate import condition_groups
@@ -40,7 +40,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--headline", default=None,
                     help="also write this JSON: test AbsRel / RMSE / delta1 per condition of the Table 1 and 4 "
                          "rows (the DVC metrics that `dvc exp show` and `dvc metrics diff` print)")
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--params", default=default_params_path())
     return ap.parse_args(argv)
 
 

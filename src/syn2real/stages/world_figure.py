@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from syn2real.report.placeholder import draw_placeholder
-from syn2real.config import CONDITIONS, load_params
+from syn2real.config import CONDITIONS, load_params, default_params_path
 from syn2real.errors import DataError
 from syn2real.io import atomic_path
 
@@ -85,7 +85,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--raw", required=True, type=Path, help="folder holding data/raw/<dataset>/")
     parser.add_argument("--out", required=True, type=Path, help="output PNG")
     parser.add_argument("--pick", type=int, default=0, help="which oracle frame of each preset to show")
-    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--params", default=default_params_path())
     args = parser.parse_args(argv)
     params = load_params(args.params)
     world = params["world"]

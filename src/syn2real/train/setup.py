@@ -11,7 +11,7 @@ from typing import Any
 
 import torch
 
-from syn2real.config import load_params
+from syn2real.config import load_params, default_params_path
 from syn2real.errors import UserError
 from syn2real.io import tree_digest, write_text
 from syn2real.train import distributed, guard
@@ -24,7 +24,7 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--dataset", required=True, help="nuscenes | robotcar | drivingstereo")
     parser.add_argument("--index", required=True, type=Path, help="data/index/<ds>")
     parser.add_argument("--out", required=True, type=Path, help="weights folder to write (models/<ds>/<run>)")
-    parser.add_argument("--params", default="params.yaml", type=Path)
+    parser.add_argument("--params", default=default_params_path(), type=Path)
     parser.add_argument("--state-dir", type=Path, default=None,
                         help="resume state folder (default .cache/train/<ds>/<run>)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
