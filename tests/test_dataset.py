@@ -19,8 +19,8 @@ from syn2real.data.dataset import (DepthDataset, apply_jitter, flip_intrinsics, 
 from syn2real.data.paired import PairedImages, build_sa_dataset, paired_relpath
 from syn2real.errors import DataError
 
-H, W, SCALES = 32, 96, 4
-STORED = (48, 144)
+H, W, SCALES = 64, 192, 4  # the smallest network size data.height/width accept
+STORED = (96, 288)
 JITTER = dict(brightness=0.2, contrast=0.2, saturation=0.2, hue=0.1)
 
 
@@ -69,9 +69,10 @@ def test_depth_gt_in_metres_and_empty_gt(data):
 
 
 def test_intrinsics_scaled_by_hand(data):
-    # Fake camera: fx = fy = 0.8 * 144 = 115.2, cx = 71.5, cy = 23.5 at 144 x 48 -> network 96 x 32 (a = 2/3).
+    # Fake camera: fx = fy = 0.8 * 288 = 230.4, cx = 143.5, cy = 47.5 at 288 x 96 -> network 192 x 64 (a = 2/3);
+    # a pixel-centre scale is (c + 0.5) * a - 0.5.
     item = _dataset(data)[0]
-    expected = {0: (76.8, 76.8, 47.5, 15.5), 1: (38.4, 38.4, 23.5, 7.5), 3: (9.6, 9.6, 5.5, 1.5)}
+    expected = {0: (153.6, 153.6, 95.5, 31.5), 1: (76.8, 76.8, 47.5, 15.5), 3: (19.2, 19.2, 11.5, 3.5)}
     for s, (fx, fy, cx, cy) in expected.items():
         K = item[("K", s)]
         torch.testing.assert_close(K[[0, 1, 0, 1], [0, 1, 2, 2]], torch.tensor([fx, fy, cx, cy]))

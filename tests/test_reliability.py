@@ -151,19 +151,22 @@ def ran_stages(log: str) -> list[str]:
 
 @pytest.mark.slow
 def test_dvc_repro_after_a_failure_reruns_only_the_failed_stage_and_what_follows(tiny_repo):
-    """train_day fails (model.init: imagenet names a file that is not there); generate and split succeed
-    and are recorded. After the fix only train_day and the evaluation after it run."""
+    """train_day fails (model.init: imagenet with a file that is there, so `check_params` passes, but is no
+    torch file); generate and split succeed and are recorded. After the fix only train_day and the evaluation
+    after it run."""
     target = "evaluate@nuscenes-nuscenes-day-mono"
+    (tiny_repo / "imagenet").mkdir()
+    (tiny_repo / "imagenet/resnet18.pth").write_bytes(b"not a torch file")
     run(["syn2real", "params", "use", "--set", "model.init=imagenet",
          "--set", "model.pretrained_path=imagenet/resnet18.pth"], tiny_repo)
     log = run(["dvc", "repro", target], tiny_repo, ok=False)
-    assert ran_stages(log) == ["generate@nuscenes", "split@nuscenes", "train_day@nuscenes"], log
-    assert "model.init is 'imagenet' but model.pretrained_path 'imagenet/resnet18.pth' does not exist" in log
+    assert ran_stages(log) == ["check_params", "generate@nuscenes", "split@nuscenes", "train_day@nuscenes"], log
+    assert "model.pretrained_path 'imagenet/resnet18.pth' is not a readable torch file" in log
     assert not (tiny_repo / "models").exists()  # nothing half-written under the failed stage's output
     lock = (tiny_repo / "dvc.lock").read_text()
     assert "generate@nuscenes:" in lock and "split@nuscenes:" in lock and "train_day@nuscenes:" not in lock
     run(["syn2real", "params", "use", "--set", "model.init=random", "--set", "model.pretrained_path=null"], tiny_repo)
     log = run(["dvc", "repro", target], tiny_repo)
-    assert ran_stages(log) == ["train_day@nuscenes", target], log
+    assert ran_stages(log) == ["check_params", "train_day@nuscenes", target], log
     assert (tiny_repo / "reports/metrics/nuscenes/nuscenes-day-mono.json").is_file()
     assert ran_stages(run(["dvc", "repro", target], tiny_repo)) == []
