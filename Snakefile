@@ -3,6 +3,7 @@
 # commands, inputs, outputs and params keys as under DVC. Config is params.yaml, validated before any job
 # runs (src/syn2real/config.py); override with `--configfile other.yaml` or `--config key=value`.
 # `snakemake --cores 2 tables` reproduces the tables; workflow/profiles/default sets the rerun triggers.
+import os
 import re
 
 from syn2real import dag
@@ -65,6 +66,16 @@ def tracked(find):
     return lambda wc: {k: dag.lookup(k, PARAMS) for k in keys(wc)}
 
 
+PRODUCED = {o for s in STAGES.values() for o in s.outs}
+
+
+def missing_inputs(find):
+    """Stage-made inputs of a job that are absent. A params value, so an input removed after the job ran (an
+    interrupted `--forcerun` of its producer) reruns the job and hence its producer: Snakemake alone would
+    leave a missing intermediate folder missing, as long as the targets after it exist."""
+    return lambda wc: sorted(d for d in find(wc).deps if d in PRODUCED and not os.path.exists(d))
+
+
 for kind, patterns in PATTERNS.items():
     if not any(s.kind == kind for s in STAGES.values()):
         continue  # e.g. the seed replicates with `dag.replicates.seeds: []`
@@ -74,7 +85,7 @@ for kind, patterns in PATTERNS.items():
         name: kind
         input: lambda wc, find=find: find(wc).deps
         output: *[output_of(p) for p in patterns]
-        params: cmd=lambda wc, find=find: find(wc).cmd, tracked=tracked(find)
+        params: cmd=lambda wc, find=find: find(wc).cmd, tracked=tracked(find), missing=missing_inputs(find)
         log: f"logs/{kind}/" + "-".join("{%s}" % w for w in wildcards) + ".log" if wildcards else f"logs/{kind}.log"
         conda: "workflow/envs/syn2real.yaml"
         threads: workflow.cores  # the torch thread count of a DVC run, so outputs match bit for bit

@@ -195,3 +195,26 @@ def test_a_params_typo_stops_both_runners_before_any_output_is_deleted(runs):
         (root / "params.yaml").write_text(params)
         assert done.returncode != 0 and "train_ra.beta" in done.stdout + done.stderr, done.stdout[-2000:]
         assert weights.read_bytes() == before, f"{cmd[0]} touched the weights before checking params"
+
+
+def test_an_interrupted_forcerun_is_redone_by_the_plain_command(runs):
+    """`snakemake --forcerun train_day tables` killed while train_day runs (its weights folder already
+    removed): the plain `snakemake --cores 2 tables` afterwards plans train_day again, it does not say
+    'Nothing to be done' with the folder missing."""
+    import signal
+
+    _, smk_root, _, _ = runs
+    day = smk_root / "models/nuscenes/day"
+    assert day.is_dir()
+    proc = subprocess.Popen(["snakemake", "--cores", "2", "--forcerun", "train_day", "tables"], cwd=smk_root,
+                            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 300
+    while day.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)  # inside the training job now
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not day.exists(), "train_day finished before the kill; the test needs a longer training"
+    run(["snakemake", "--cores", "2", "--unlock"], smk_root)  # a killed Snakemake leaves its lock (its message says so)
+    planned = stale_snakemake_rules(smk_root)
+    assert planned.get("train_day") == 1, planned
