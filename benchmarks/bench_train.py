@@ -1,8 +1,11 @@
-"""Training-step benchmark: the whole day-objective step (networks + losses + backward + Adam).
+"""Training-step benchmark: the whole step of each objective (networks + losses + backward + Adam).
 
-    python benchmarks/bench_train.py [--steps 5] [--sizes 64x192,96x320,320x576:2] [--precisions fp32,bf16]
-        [--device cpu|cuda] [--grid] [--compile]
+    python benchmarks/bench_train.py [--steps 5] [--sizes 64x192,96x320,320x576:2] [--precisions fp32,bf16,auto]
+        [--objectives day,sa,ra] [--device cpu|cuda] [--grid] [--compile]
 
+Objectives (objective_setups.py): `day` (Manydepth + mono teacher) in both phases, `before` and `after`
+train_day.freeze_teacher_epoch; `sa` (sa-cv: frozen day model + student) and `ra` (ra-full: frozen day and SA
+models + student), phase `n/a`. `auto` is timed as what it resolves to here (`requested` keeps the name).
 Each configuration runs in its own process (peak memory is its own): one FLOP-counted warm-up step (torch's
 FlopCounterMode: convolutions and matmuls, forward + backward), then the median of `--steps` timed steps.
 `HxW:B` sets the batch of one size (default `--batch`, 8). Rows carry the issue-3 reference (Manydepth's
@@ -26,35 +29,19 @@ import statistics
 import sys
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import median_time, parse_size, peak_rss_mib, read_tsv, reports_dir, run_child, write_tsv  # noqa
+from objective_setups import build_objective, phases, synthetic_batch  # noqa: F401 (synthetic_batch: tests)
 
 REFERENCE_S = {(64, 192, 8): 1.21, (96, 320, 8): 2.66}
 GRID = [("1", None), ("1", "PASSIVE"), ("2", None), ("2", "PASSIVE")]  # (threads, OMP_WAIT_POLICY)
-COLUMNS = ["height", "width", "batch", "requested", "precision", "device", "channels_last", "compile", "median_s", "min_s",
+COLUMNS = ["objective", "phase", "height", "width", "batch", "requested", "precision", "device", "channels_last", "compile", "median_s", "min_s",
            "reference_s", "speedup_vs_reference", "baseline_networks_fp32_s", "speedup_vs_baseline",
            "gflop_per_step", "gflop_per_s", "peak_rss_mib", "peak_gpu_mib", "threads", "omp_wait_policy"]
-
-
-def synthetic_batch(b: int, h: int, w: int, num_scales: int = 4) -> dict:
-    """A DepthDataset-shaped batch (docs/contracts.md keys) of random images and a forward-driving pose."""
-    g = torch.Generator().manual_seed(0)
-    batch: dict = {}
-    for f in (0, -1, 1):
-        for s in range(num_scales):
-            x = torch.rand(b, 3, h >> s, w >> s, generator=g)
-            batch[("color", f, s)] = batch[("color_aug", f, s)] = x
-    K = torch.tensor([[0.6 * w, 0, w / 2, 0], [0, 0.6 * w, h / 2, 0], [0, 0, 1, 0], [0, 0, 0, 1]]).expand(b, 4, 4)
-    batch[("K", 0)], batch[("inv_K", 0)] = K.clone(), torch.linalg.inv(K)
-    for f in (-1, 1):
-        T = torch.eye(4).expand(b, 4, 4).clone()
-        T[:, 2, 3] = -0.6 * f
-        batch[("relative_pose", f)] = T
-    return batch
 
 
 def reference_ratio(h: int, w: int, batch: int, median_s: float) -> tuple[object, object]:
@@ -63,49 +50,51 @@ def reference_ratio(h: int, w: int, batch: int, median_s: float) -> tuple[object
     return (ref, round(ref / median_s, 2)) if ref else ("", "")
 
 
-def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device: str = "cpu",
-            compile_: bool = False) -> dict:
-    """Time one configuration in this process; returns the table row as a dict."""
-    from torch.utils.flop_counter import FlopCounterMode
-
+def make_step(h: int, w: int, batch_size: int, precision: str, device: str = "cpu", compile_: bool = False,
+              objective: str = "day", phase: str = "before") -> tuple[Callable[[], None], Any, Any]:
+    """(step, train params with the resolved precision, params) of one configuration, as fit() prepares it."""
     from syn2real.config import load_params
-    from syn2real.models import build_model
-    from syn2real.train.loop import DTYPES, make_optimizer, prepare_modules, set_deterministic, to_device
-    from syn2real.train.objectives.day import DayObjective
-
     from syn2real.precision import resolve
+    from syn2real.train.loop import DTYPES, make_optimizer, prepare_modules, set_deterministic, to_device
 
     p = load_params(Path(__file__).resolve().parents[1] / "params.yaml")
     dev = torch.device(device)
-    requested, precision = precision, resolve(precision, dev)  # `auto` is timed as what it is here
+    precision = resolve(precision, dev)  # `auto` is timed as what it is here
     train = p["train"].__class__(**{**p["train"].__dict__, "precision": precision,
                                     "channels_last": precision != "fp32", "compile": compile_})
     set_deterministic()  # as fit() does
-    torch.manual_seed(0)
-    model = build_model(p["model"], h, w, with_mono=True).to(dev)
-    obj = DayObjective(model, p["train_day"], num_scales=4, min_depth=0.1, max_depth=80.0, height=h, width=w,
-                       compile_losses=train.compile_losses)
+    obj = build_objective(objective, phase, {**p, "train": train}, h, w, dev)
     prepare_modules(obj, train)
-    obj.on_epoch_start(0)
-    obj.train_mode()
     opt = make_optimizer(list(obj.trainable_parameters()), lr=1e-4)  # the training loop's own optimizer
     scaler = torch.amp.GradScaler(dev.type, enabled=precision == "fp16")
     batch = to_device(synthetic_batch(batch_size, h, w), dev, train.channels_last)
 
-    def step() -> None:
+    def step() -> None:  # the loop's _train_step without its finiteness check
         opt.zero_grad(set_to_none=True)
         with torch.autocast(dev.type, dtype=DTYPES[precision], enabled=precision != "fp32"):
             loss = obj.step(batch)["loss"]
         scaler.scale(loss).backward()
         scaler.step(opt)
         scaler.update()
+        if hasattr(obj, "after_step"):
+            obj.after_step()
 
+    return step, train, p
+
+
+def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device: str = "cpu",
+            compile_: bool = False, objective: str = "day", phase: str = "before") -> dict:
+    """Time one configuration in this process; returns the table row as a dict."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    requested, dev = precision, torch.device(device)
+    step, train, p = make_step(h, w, batch_size, precision, device, compile_, objective, phase)
+    precision = train.precision
     cuda = dev.type == "cuda"
     sync = torch.cuda.synchronize if cuda else None
-    if compile_:
-        step()  # compilation happens here, outside the FLOP count and the timing
+    step()  # warm-up: compilation (train.compile, train.compile_losses) happens outside the count and timing
     with FlopCounterMode(display=False) as counter:
-        step()  # also the warm-up
+        step()
     peak_rss = peak_rss_mib()  # before the baseline network set exists
     has_reference = (h, w, batch_size) in REFERENCE_S and not cuda
     baseline_fn = baseline_step(p["model"], h, w, batch_size) if has_reference else None
@@ -116,8 +105,8 @@ def measure(h: int, w: int, batch_size: int, precision: str, steps: int, device:
         (median, times), (baseline, _) = interleaved_medians([step, baseline_fn], steps)
     gflop = counter.get_total_flops() / 1e9
     ref, speedup = reference_ratio(h, w, batch_size, median)
-    return {"height": h, "width": w, "batch": batch_size, "requested": requested, "precision": precision,
-            "device": dev.type,
+    return {"objective": objective, "phase": phase, "height": h, "width": w, "batch": batch_size,
+            "requested": requested, "precision": precision, "device": dev.type,
             "channels_last": train.channels_last, "compile": compile_, "median_s": round(median, 3),
             "min_s": round(min(times), 3), "reference_s": ref, "speedup_vs_reference": speedup,
             "gflop_per_step": round(gflop, 1), "gflop_per_s": round(gflop / median, 1),
@@ -154,9 +143,20 @@ def interleaved_medians(fns: list[Callable[[], object]], repeats: int) -> list[t
     return [(statistics.median(t), t) for t in times]
 
 
-def child_argv(h: int, w: int, b: int, precision: str, args: argparse.Namespace) -> list[str]:
-    return [__file__, "--one", f"{h}:{w}:{b}:{precision}", "--steps", str(args.steps), "--device", args.device,
-            *(["--compile"] if args.compile else [])]
+def child_argv(h: int, w: int, b: int, precision: str, args: argparse.Namespace, objective: str = "day",
+               phase: str = "before") -> list[str]:
+    return [__file__, "--one", f"{h}:{w}:{b}:{precision}:{objective}:{phase}", "--steps", str(args.steps),
+            "--device", args.device, *(["--compile"] if args.compile else [])]
+
+
+def configurations(args: argparse.Namespace) -> list[tuple]:
+    """(h, w, b, precision, objective, phase, threads, policy) per child process, in table order; the grid
+    times the day objective before freeze_teacher_epoch at the first size only."""
+    sizes = [parse_size(s, args.batch) for s in args.sizes.split(",")]
+    if args.grid:
+        return [(*sizes[0], pr, "day", "before", t, pol) for pr in args.precisions.split(",") for t, pol in GRID]
+    return [(h, w, b, pr, obj, ph, None, None) for obj in args.objectives.split(",") for ph in phases(obj)
+            for h, w, b in sizes for pr in args.precisions.split(",")]
 
 
 def grid_env(threads: str, policy: str | None) -> dict[str, str | None]:
@@ -182,7 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=5)
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--sizes", default="64x192,96x320,320x576:2")
-    ap.add_argument("--precisions", default="fp32,bf16")
+    ap.add_argument("--precisions", default="fp32,bf16", help="comma list of fp32, bf16, fp16, auto")
+    ap.add_argument("--objectives", default="day,sa,ra", help="comma list of day, sa, ra (day: both phases)")
     ap.add_argument("--device", default="cpu", help="torch device type: cpu or cuda")
     ap.add_argument("--compile", action="store_true", help="torch.compile the networks (train.compile)")
     ap.add_argument("--grid", action="store_true", help="threads x OMP_WAIT_POLICY grid at the first size")
@@ -190,26 +191,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:  # child process: one configuration, JSON on stdout
-        h, w, b, precision = args.one.split(":")
-        print(json.dumps(measure(int(h), int(w), int(b), precision, args.steps, args.device, args.compile)))
+        h, w, b, precision, objective, phase = args.one.split(":")
+        print(json.dumps(measure(int(h), int(w), int(b), precision, args.steps, args.device, args.compile,
+                                 objective, phase)))
         return 0
-    sizes = [parse_size(s, args.batch) for s in args.sizes.split(",")]
-    envs = GRID if args.grid else [(None, None)]
     rows = []
-    for h, w, b in sizes[:1] if args.grid else sizes:
-        for precision in args.precisions.split(","):
-            for threads, policy in envs:
-                env = grid_env(threads, policy) if args.grid else {}
-                try:
-                    row = run_child(child_argv(h, w, b, precision, args), env)
-                except RuntimeError as err:  # e.g. out of memory: keep the other rows
-                    print(err, file=sys.stderr, flush=True)
-                    row = {"height": h, "width": w, "batch": b, "precision": precision, "median_s": "failed",
-                           "threads": threads or "", "omp_wait_policy": policy or "default"}
-                rows.append([row.get(c, "") for c in COLUMNS])
-                print(row, flush=True)
+    for h, w, b, precision, objective, phase, threads, policy in configurations(args):
+        env = grid_env(threads, policy) if args.grid else {}
+        try:
+            row = run_child(child_argv(h, w, b, precision, args, objective, phase), env)
+        except RuntimeError as err:  # e.g. out of memory: keep the other rows
+            print(err, file=sys.stderr, flush=True)
+            row = {"objective": objective, "phase": phase, "height": h, "width": w, "batch": b,
+                   "requested": precision, "median_s": "failed", "threads": threads or "",
+                   "omp_wait_policy": policy or "default"}
+        rows.append([row.get(c, "") for c in COLUMNS])
+        print(row, flush=True)
     write_tsv("train_threads" if args.grid else args.table, COLUMNS, rows,
-              [f"median of {args.steps} steps after 1 FLOP-counted warm-up; one process per row; "
+              [f"median of {args.steps} steps after 1 FLOP-counted warm-up; one process per row; objective day | sa "
+               "(sa-cv) | ra (ra-full); phase: day before / after train_day.freeze_teacher_epoch, n/a for sa and ra "
+               "(their teachers are always frozen); "
                "reference = Manydepth networks' forward+backward alone, batch 8, project 2-core CPU; baseline = "
                "the same network set's fp32 forward+backward re-measured in this process, alternating with the step"])
     return 1 if any(r[COLUMNS.index("median_s")] == "failed" for r in rows) else 0

@@ -7,7 +7,9 @@
 
 Order: world renderer frames/s -> data loader samples/s -> the training step under OMP_NUM_THREADS 1/2 x
 OMP_WAIT_POLICY default/PASSIVE (`train_threads.tsv`) -> the network forward+backward alone (`models.tsv`) ->
-the whole training step at 64x192, 96x320 and 320x576 (`train_step.tsv`) -> evaluation frames/s
+the whole training step of the day (both phases), SA and RA objectives at 64x192 and 96x320 (`train_step.tsv`;
+a GPU adds 320x576) -> the day step at 320x576 on the CPU (`train_step_large.tsv`) -> a per-op-bucket profile
+of each objective's step (`train_profile.tsv`) -> evaluation frames/s
 (`eval.tsv`) -> DVC no-op and one-key-change reruns (`dvc.tsv`). The torch benchmarks after the grid run
 under its fastest setting. Each benchmark is its own process; a failing one is reported and the rest still
 run. `summary.tsv` lists every step with its status, wall time and environment; the exit code is 1 if any
@@ -49,12 +51,17 @@ def _full(device: str) -> list[Step]:
                                                                     "--precisions", "fp32,bf16", "--steps", "5"))]),
         *([] if gpu else [Step("models", "bench_models.py", ("--sizes", "64x192", "96x320", "--repeats", "5"),
                                best_env=True)]),
-        # 320x576 on the CPU: batch 2 and 8 (measured under load: batch 2 bf16 8.6 s/step, 3.8 GB peak RSS);
-        # on a GPU the paper's batch 12
-        Step("train", "bench_train.py", ("--sizes", "64x192,96x320,320x576:12" if gpu else
-                                         "64x192,96x320,320x576:2,320x576:8", "--precisions",
-                                         "fp32,bf16,fp16" if gpu else "fp32,bf16", "--steps", "5", *dev),
-             best_env=True),
+        # day (both phases), SA and RA steps at the two sizes against the same-process baseline; `auto`
+        # is bf16 where native (AMX, GPU), fp32 on an AVX2-only CPU (where bf16 is ~6x slower); on a GPU also
+        # the paper's 320x576 at batch 12
+        Step("train", "bench_train.py", ("--sizes", "64x192,96x320,320x576:12" if gpu else "64x192,96x320",
+                                         "--precisions", "fp32,bf16,fp16" if gpu else "fp32,auto",
+                                         "--objectives", "day,sa,ra", "--steps", "5", *dev), best_env=True),
+        # 320x576 on the CPU, day step only: batch 2 and 8 (measured under load: batch 2 bf16 8.6 s/step, 3.8 GB)
+        *([] if gpu else [Step("train_large", "bench_train.py", (
+            "--sizes", "320x576:2,320x576:8", "--precisions", "fp32,auto", "--objectives", "day", "--steps", "5",
+            "--table", "train_step_large"), best_env=True)]),
+        *([] if gpu else [Step("profile", "profile_train.py", ("--size", "64x192", "--steps", "2"), best_env=True)]),
         Step("eval", "bench_eval.py", ("--repeats", "5", *dev), best_env=True),
         Step("dvc", "bench_dvc.py", ("--repeats", "3")),
     ]
@@ -72,8 +79,10 @@ def _quick(device: str) -> list[Step]:
                                                                     "bf16", "--steps", "1"))]),
         *([] if gpu else [Step("models", "bench_models.py", ("--sizes", "64x64", "--batch", "2", "--repeats",
                                                               "1", "--precisions", "fp32"), best_env=True)]),
-        Step("train", "bench_train.py", ("--sizes", "64x192:2", "--precisions", "fp32,bf16", "--steps", "1",
-                                         *dev), best_env=True),
+        Step("train", "bench_train.py", ("--sizes", "64x192:2", "--precisions", "fp32,auto", "--objectives",
+                                         "day,sa,ra", "--steps", "1", *dev), best_env=True),
+        *([] if gpu else [Step("profile", "profile_train.py", ("--size", "64x96", "--batch", "2", "--steps", "1",
+                                                               "--objectives", "sa"), best_env=True)]),
         Step("eval", "bench_eval.py", ("--repeats", "1", "--batch", "4", "--batches", "1", "--frames", "single",
                                        "--precisions", "fp32", "bf16", "--channels-last", "1", *dev),
              best_env=True),

@@ -128,14 +128,16 @@ def test_evaluate_on_cuda():
 
 def test_quick_plan_covers_every_benchmark_and_keeps_smoke_apart(monkeypatch, tmp_path):
     quick = run_all.plan(quick=True)
-    assert [s.name for s in quick] == ["world", "loader", "train_threads", "models", "train", "eval", "dvc"]
+    assert [s.name for s in quick] == ["world", "loader", "train_threads", "models", "train", "profile", "eval", "dvc"]
     assert all((BENCH / s.script).is_file() for s in quick)
     assert [s.name for s in run_all.plan(True, only=["eval", "world"])] == ["world", "eval"]
     assert "dvc" not in [s.name for s in run_all.plan(False, skip=["dvc"])]
     with pytest.raises(SystemExit):
         run_all.plan(True, only=["nope"])
-    full_train = next(s for s in run_all.plan(False) if s.name == "train")
-    assert "320x576:2" in full_train.args[1] and "train_threads" not in [s.name for s in run_all.plan(False, "cuda")]
+    full = {s.name: s for s in run_all.plan(False)}
+    assert "320x576:2" in full["train_large"].args[1] and "320x576" not in full["train"].args[1]
+    assert "day,sa,ra" in full["train"].args and "auto" in full["train"].args[3]  # every objective; bf16 only where native
+    assert "train_threads" not in [s.name for s in run_all.plan(False, "cuda")]
     monkeypatch.setenv("SYN2REAL_BENCH_DIR", str(tmp_path))
     assert run_all.out_dir(True) == tmp_path / "quick" and run_all.out_dir(False) == tmp_path
 

@@ -284,3 +284,74 @@ def test_ra_alphas_are_read_from_params():
     for name, factor in (("cd", 2.0), ("cv", 3.0), ("rot", 0.5), ("trans", 0.5)):
         assert base[name].item() > 0, name
         assert scaled[name].item() == pytest.approx(factor * base[name].item(), rel=1e-5), name
+
+
+def _adaptation(kind: str, cast_to: torch.dtype | None):
+    """SA (sa-cv weights) or RA (ra-full) on seed-0/1 networks; frozen weights cast to `cast_to` if given."""
+    if kind == "sa":
+        obj = SAObjective(_model(1), _model(0).eval().requires_grad_(False), SAVariant(1.0, 1.0, 1.0, 0.0),
+                          num_scales=4, cv_edge_mask="fixed", static_camera_p=0.25, zero_pose_p=0.25, height=H, width=W)
+    else:
+        obj = _ra("kl")
+    if cast_to is not None:
+        obj.cast_frozen_weights(cast_to)
+    obj.train_mode()
+    return obj
+
+
+def _bf16_step(obj) -> tuple[dict, list]:
+    torch.manual_seed(3)  # the same matching augmentation draw on both paths
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        terms = obj.step(_batch(("day", "night")))
+    terms["loss"].backward()
+    return {k: v.detach() for k, v in terms.items()}, [p.grad for p in obj.trainable_parameters()]
+
+
+@pytest.mark.parametrize("kind", ["sa", "ra"])
+def test_frozen_weights_cast_once_to_bf16_give_bit_identical_losses_and_gradients(kind):
+    plain_terms, plain_grads = _bf16_step(_adaptation(kind, None))
+    cast = _adaptation(kind, torch.bfloat16)
+    layers = [m for frozen in cast.frozen.values() for m in frozen.modules()]
+    convs = [m for m in layers if isinstance(m, torch.nn.Conv2d)]
+    bns = [m for m in layers if isinstance(m, torch.nn.BatchNorm2d)]
+    assert convs and all(m.weight.dtype == torch.bfloat16 for m in convs)
+    assert bns and all(m.weight.dtype == m.running_var.dtype == torch.float32 for m in bns)
+    cast_terms, cast_grads = _bf16_step(cast)
+    # tolerance 0: autocast runs these convolutions in bf16 anyway, so only the per-call cast disappears
+    assert plain_terms.keys() == cast_terms.keys() and plain_terms["loss"] != 0
+    for name in plain_terms:
+        torch.testing.assert_close(cast_terms[name], plain_terms[name], rtol=0, atol=0, msg=name)
+    assert sum(g is not None for g in plain_grads) > 0
+    for a, b in zip(plain_grads, cast_grads):
+        assert (a is None) == (b is None) and (a is None or torch.equal(a, b))
+
+
+def test_prepare_modules_casts_frozen_weights_only_for_low_precision():
+    import dataclasses
+    from pathlib import Path
+
+    from syn2real.config import load_params
+    from syn2real.train.loop import prepare_modules
+
+    train = load_params(Path(__file__).resolve().parents[1] / "params.yaml")["train"]
+    for precision, dtype in (("fp32", torch.float32), ("bf16", torch.bfloat16)):
+        obj = _adaptation("sa", None)
+        prepare_modules(obj, dataclasses.replace(train, precision=precision, channels_last=False, compile=False))
+        assert obj.day.encoder.layer0[0].weight.dtype == dtype
+        assert obj.student.encoder.layer0[0].weight.dtype == torch.float32  # the trainable net never
+
+
+@pytest.mark.parametrize("kind", ["sa", "ra"])
+def test_frozen_teachers_run_once_per_step_in_eval_mode_without_autograd(kind):
+    obj = _adaptation(kind, None)
+    calls: list[tuple[str, bool, bool, bool]] = []
+    for name, part in obj.frozen.items():
+        part.register_forward_hook(lambda m, i, out, name=name: calls.append(
+            (name, m.training, torch.is_grad_enabled(),
+             any(t.requires_grad for t in (out if isinstance(out, (list, tuple)) else [out])
+                 if isinstance(t, torch.Tensor)))))
+    obj.step(_batch(("day", "night")))
+    used = ("encoder", "depth", "pose_encoder", "pose")
+    expected = [n for n in obj.frozen if n.split(".")[-1] in used]
+    assert sorted(c[0] for c in calls) == sorted(expected)  # each frozen network exactly once per step
+    assert not any(training or grad or requires for _, training, grad, requires in calls)

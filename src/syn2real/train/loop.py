@@ -142,8 +142,12 @@ def to_device(batch: Any, device: torch.device, channels_last: bool) -> Any:
 
 
 def prepare_modules(objective: Any, params: TrainParams) -> None:
-    """channels-last weights and optional in-place `torch.compile` of every network the objective owns."""
+    """channels-last weights, frozen weights in the autocast dtype (bf16 / fp16: no per-step casts) and
+    optional in-place `torch.compile` of every network the objective owns."""
     modules = objective.modules().values() if hasattr(objective, "modules") else []
+    precision = resolve_precision(params.precision, objective.device) if modules else "fp32"
+    if precision != "fp32" and hasattr(objective, "cast_frozen_weights"):
+        objective.cast_frozen_weights(DTYPES[precision])
     for m in modules:
         if params.channels_last:
             m.to(memory_format=torch.channels_last)

@@ -12,6 +12,8 @@ from typing import Any, Iterable, Protocol
 import torch
 from torch import nn
 
+AUTOCAST_LOWER_PRECISION = (nn.Conv1d, nn.Conv2d, nn.Conv3d, nn.ConvTranspose2d, nn.Linear)  # autocast's low-precision ops
+
 
 class Objective(Protocol):
     def trainable_parameters(self) -> Iterable[nn.Parameter]: ...
@@ -24,6 +26,7 @@ class ModuleObjective:
     """Base for objectives made of named modules: `self.trainable` (optimised) and `self.frozen` (eval, no grad).
 
     Subclasses set both dicts in `__init__` and implement `step` and `export`. Optional hooks the loop calls:
+    `cast_frozen_weights(dtype)` (bf16 / fp16 runs, once, before the first step),
     `on_epoch_start(epoch)` and `after_step()` (after the optimizer step, e.g. a discriminator update).
     `extra_state()` / `load_extra_state(state)` add to what `state_dict` / `load_state_dict` save for resume.
     """
@@ -45,6 +48,19 @@ class ModuleObjective:
         for m in self.frozen.values():
             m.eval()
             m.requires_grad_(False)
+
+    def cast_frozen_weights(self, dtype: torch.dtype) -> None:
+        """Cast the frozen networks' convolution and linear weights to the autocast `dtype`, once.
+
+        Autocast caches its cast of a weight within a step only for leaf tensors that require grad, so a
+        frozen network's fp32 weights would be cast again at every call (every step). Autocast runs exactly
+        these layers in `dtype` anyway, so the results are bit-identical; BatchNorm keeps fp32 parameters and
+        statistics. Afterwards the frozen networks must only run under autocast to `dtype`.
+        """
+        for m in self.frozen.values():
+            for layer in m.modules():
+                if isinstance(layer, AUTOCAST_LOWER_PRECISION):
+                    layer.to(dtype)
 
     def train_mode(self) -> None:
         for m in self.trainable.values():
