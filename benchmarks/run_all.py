@@ -1,6 +1,8 @@
 """Run every benchmark in sequence and write their tables under reports/benchmarks/.
 
-    python benchmarks/run_all.py             # full suite (measured: about 19 min on this 2-core CPU)
+    python benchmarks/run_all.py             # full suite (about 19 min on the Xeon before the SA/RA rows;
+                                             # the train step's 16 configurations alone: 36 min on a
+                                             # loaded AVX2-only 2-core EPYC)
     python benchmarks/run_all.py --quick     # smoke of every benchmark (~2-3 min), tables in quick/
     python benchmarks/run_all.py --list      # print the plan only
     python benchmarks/run_all.py --only train eval  |  --skip dvc  |  --device cuda
@@ -48,7 +50,7 @@ def _full(device: str) -> list[Step]:
         Step("loader", "bench_loader.py", ("--scenes", "4", "--frames-per-scene", "8", "--workers", "0", "1",
                                            "2", "--repeats", "3", *dev)),
         *([] if gpu else [Step("train_threads", "bench_train.py", ("--grid", "--sizes", "64x192",
-                                                                    "--precisions", "fp32,bf16", "--steps", "5"))]),
+                                                                    "--precisions", "fp32,auto", "--steps", "5"))]),
         *([] if gpu else [Step("models", "bench_models.py", ("--sizes", "64x192", "96x320", "--repeats", "5"),
                                best_env=True)]),
         # day (both phases), SA and RA steps at the issue's two sizes against the same-process baseline; `auto`
@@ -76,7 +78,7 @@ def _quick(device: str) -> list[Step]:
         Step("loader", "bench_loader.py", ("--scenes", "2", "--frames-per-scene", "6", "--workers", "0", "1",
                                            "--batch", "4", "--repeats", "1", *dev)),
         *([] if gpu else [Step("train_threads", "bench_train.py", ("--grid", "--sizes", "64x64:2", "--precisions",
-                                                                    "bf16", "--steps", "1"))]),
+                                                                    "auto", "--steps", "1"))]),
         *([] if gpu else [Step("models", "bench_models.py", ("--sizes", "64x64", "--batch", "2", "--repeats",
                                                               "1", "--precisions", "fp32"), best_env=True)]),
         Step("train", "bench_train.py", ("--sizes", "64x192:2", "--precisions", "fp32,auto", "--objectives",

@@ -24,6 +24,8 @@ STUDENT_PARTS = ("encoder", "depth", "pose_encoder", "pose")
 
 def teacher_pass(model: Any, batch: dict, key: str, need_hl: bool, hl_edge_mask: str) -> dict[str, Any]:
     """A frozen model on frames (-1, 0) of `key` with its own pose; no grad. Adds "axisangle", "translation"."""
+    # no_grad, not inference_mode: the same time (1.24 vs 1.23 s, 64x192 batch 8 fp32, docs/scaling.md), and an
+    # inference tensor cannot be saved for backward (L_cd with `denominator: code` divides by the teacher depth)
     with torch.no_grad():
         axisangle, translation, T = model.predict_pose(batch[(key, -1, 0)], batch[(key, 0, 0)])
         out = dict(model.forward_multi(batch[(key, 0, 0)], batch[(key, -1, 0)], T, batch[("K", 0)],
