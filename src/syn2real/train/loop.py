@@ -35,7 +35,7 @@ from tqdm import tqdm
 from syn2real.config import TrainParams
 from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
-from syn2real.precision import DTYPES
+from syn2real.precision import DTYPES, autocast
 from syn2real.precision import resolve as resolve_precision
 from syn2real.train import card, checkpoint, convergence, distributed, guard
 from syn2real.train.convergence import Validation
@@ -210,7 +210,7 @@ class _Run:
 def _train_step(run: _Run, batch: Any, params: TrainParams, info: DistInfo, state_dir: Path) -> dict:
     device = run.objective.device
     run.optimizer.zero_grad(set_to_none=True)
-    with torch.autocast(device.type, dtype=DTYPES[params.precision], enabled=params.precision != "fp32"):
+    with autocast(device, params.precision):
         terms = run.objective.step(batch)
     if "loss" not in terms:
         raise TypeError("objective.step() must return a dict with a 'loss' entry (the weighted sum).")
