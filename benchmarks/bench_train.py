@@ -54,8 +54,8 @@ def make_step(h: int, w: int, batch_size: int, precision: str, device: str = "cp
               objective: str = "day", phase: str = "before") -> tuple[Callable[[], None], Any, Any]:
     """(step, train params with the resolved precision, params) of one configuration, as fit() prepares it."""
     from syn2real.config import load_params
-    from syn2real.precision import resolve
-    from syn2real.train.loop import DTYPES, make_optimizer, prepare_modules, set_deterministic, to_device
+    from syn2real.precision import autocast, resolve
+    from syn2real.train.loop import make_optimizer, prepare_modules, set_deterministic, to_device
 
     p = load_params(Path(__file__).resolve().parents[1] / "params.yaml")
     dev = torch.device(device)
@@ -71,7 +71,7 @@ def make_step(h: int, w: int, batch_size: int, precision: str, device: str = "cp
 
     def step() -> None:  # the loop's _train_step without its finiteness check
         opt.zero_grad(set_to_none=True)
-        with torch.autocast(dev.type, dtype=DTYPES[precision], enabled=precision != "fp32"):
+        with autocast(dev, precision):
             loss = obj.step(batch)["loss"]
         scaler.scale(loss).backward()
         scaler.step(opt)
