@@ -375,6 +375,22 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
     info = distributed.current()
     # `auto` becomes what this device runs natively, so train.json and the resume key name the real one.
     params = dataclasses.replace(params, precision=resolve_precision(params.precision, objective.device))
+    run = _start(objective, params, epochs, lr, config, state_dir, info)
+    resumed, t0 = run.global_step, time.perf_counter()
+    seen = _run_epochs(run, dataset, params, epochs, Path(state_dir), validation, info, progress)
+    wall = time.perf_counter() - t0
+    result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
+    if info.main:
+        _finish(run, result, params, Path(out_dir), summary, config, criterion, validation, seen)
+    distributed.barrier(info)
+    if info.main:
+        checkpoint.clear_state(state_dir)
+    return result
+
+
+def _start(objective: Any, params: TrainParams, epochs: int, lr: float, config: Any, state_dir: str | Path,
+           info: DistInfo) -> _Run:
+    """Prepare the networks and optimizer, and resume from `state_dir` when its key matches this run."""
     set_deterministic()
     prepare_modules(objective, params)
     trainable = list(objective.trainable_parameters())
@@ -386,36 +402,42 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
     state = checkpoint.load_state(state_dir, run.key)
     if state is not None:
         run.restore(state)
-    resumed, seen, t0 = run.global_step, 0, time.perf_counter()
+    return run
+
+
+def _run_epochs(run: _Run, dataset: Dataset, params: TrainParams, epochs: int, state_dir: Path,
+                validation: Validation | None, info: DistInfo, progress: bool) -> int:
+    """The remaining epochs, each followed by its validation and a resume state; returns samples consumed."""
+    seen = 0
+    objective = run.objective
     with _SigtermFlag() as sigterm:
         while run.epoch < epochs:
             if hasattr(objective, "on_epoch_start"):
                 objective.on_epoch_start(run.epoch)
             objective.train_mode()
-            seen += _epoch(run, dataset, params, info, Path(state_dir), sigterm,
-                           f"epoch {run.epoch + 1}/{epochs}", progress)
+            seen += _epoch(run, dataset, params, info, state_dir, sigterm, f"epoch {run.epoch + 1}/{epochs}",
+                           progress)
             run.scheduler.step()
             run.epoch, run.step_in_epoch = run.epoch + 1, 0
             _validate(run, validation, epochs, info)
             if info.main:
                 checkpoint.save_state(state_dir, run.state())
             if sigterm.raised:  # it came during validation or the state write: still no weights folder
-                raise _interrupted(run, Path(state_dir))
-    wall = time.perf_counter() - t0
-    result = FitResult(run.global_step, epochs, run.last, wall, seen / wall if wall > 0 else 0.0, resumed)
-    if info.main:
-        checks = _judge(run, criterion, validation)
-        result.converged = None if checks is None else all(c.passed for c in checks)
-        _export(objective, run, result, Path(out_dir), params,
-                {**(summary or {}), **_convergence_fields(checks, validation, run)}, config, validation)
-        if checks is not None:
-            print(convergence.verdict_line(checks), file=sys.stderr)
-        print(f"{result.steps} steps ({seen} samples) in {wall:.1f} s: {result.samples_per_s:.2f} samples/s",
-              file=sys.stderr)
-    distributed.barrier(info)
-    if info.main:
-        checkpoint.clear_state(state_dir)
-    return result
+                raise _interrupted(run, state_dir)
+    return seen
+
+
+def _finish(run: _Run, result: FitResult, params: TrainParams, out_dir: Path, summary: dict[str, Any] | None,
+            config: Any, criterion: Any, validation: Validation | None, seen: int) -> None:
+    """Judge convergence, write the weights folder and print the verdict and throughput (main rank)."""
+    checks = _judge(run, criterion, validation)
+    result.converged = None if checks is None else all(c.passed for c in checks)
+    _export(run.objective, run, result, out_dir, params,
+            {**(summary or {}), **_convergence_fields(checks, validation, run)}, config, validation)
+    if checks is not None:
+        print(convergence.verdict_line(checks), file=sys.stderr)
+    print(f"{result.steps} steps ({seen} samples) in {result.wall_s:.1f} s: {result.samples_per_s:.2f} samples/s",
+          file=sys.stderr)
 
 
 def curves_tsv(rows: list[dict[str, float]]) -> str:
