@@ -7,13 +7,13 @@ import os
 import re
 
 from syn2real import dag
-from syn2real.config import validate_all
+from syn2real.config import ra_variant_view, validate_all
 
 configfile: "params.yaml"
 report: "workflow/report/workflow.rst"
 
 PARAMS = dag.typed(config)
-validate_all(PARAMS)  # a typo in params.yaml stops here, before any output is touched
+SECTIONS = validate_all(PARAMS)  # a typo in params.yaml stops here, before any output is touched
 dag.hand_down_overrides(PARAMS, "params.yaml")  # --config / --configfile reach the stage commands too
 DVC = dag.load_dvc_yaml(".")
 STAGES = dag.resolve(DVC, PARAMS)
@@ -66,6 +66,17 @@ def tracked(find):
     return lambda wc: {k: dag.lookup(k, PARAMS) for k in keys(wc)}
 
 
+def tracked_view(find):
+    """A params view job (train_ra_params) is tracked by its content, the values its variant reads: DVC reruns
+    every view on any key it lists and skips the unchanged downstream by hash; Snakemake reruns whatever follows
+    a rerun job, so it reruns a view only when its content changes."""
+    def values(wc):
+        key = find(wc).name.split("@", 1)[1]
+        return {f"train_ra.variants.{key}": dag.lookup(f"train_ra.variants.{key}", PARAMS),
+                **ra_variant_view(SECTIONS["train_ra"], key)}
+    return values
+
+
 PRODUCED = {o for s in STAGES.values() for o in s.outs}
 
 
@@ -85,7 +96,8 @@ for kind, patterns in PATTERNS.items():
         name: kind
         input: lambda wc, find=find: find(wc).deps
         output: *[output_of(p) for p in patterns]
-        params: cmd=lambda wc, find=find: find(wc).cmd, tracked=tracked(find), missing=missing_inputs(find)
+        params: cmd=lambda wc, find=find: find(wc).cmd, missing=missing_inputs(find),
+                tracked=tracked_view(find) if kind == "train_ra_params" else tracked(find)
         log: f"logs/{kind}/" + "-".join("{%s}" % w for w in wildcards) + ".log" if wildcards else f"logs/{kind}.log"
         conda: "workflow/envs/syn2real.yaml"
         threads: workflow.cores  # the torch thread count of a DVC run, so outputs match bit for bit

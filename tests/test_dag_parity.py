@@ -4,13 +4,19 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
+import os
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from conftest import REPO, copy_repo
 from syn2real import dag
-from syn2real.config import read_yaml
+from syn2real.config import parse_params, ra_variant_reads, ra_variant_view, read_yaml
 from syn2real.stages import params_tool
 
 
@@ -116,3 +122,52 @@ def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):
     assert load_params(default_params_path())["train_ra"].beta == 5.0
     assert load_params("params.yaml")["train_ra"].beta == on_disk["train_ra"]["beta"]  # the file is untouched
     assert dag.hand_down_overrides(on_disk, "params.yaml") is None and PARAMS_ENV not in __import__("os").environ
+
+
+def test_a_variant_only_key_is_tracked_by_exactly_the_variants_that_read_it(graphs):
+    """train_ra.beta / epsilon (consistency reweighting), kl_* and gan_weight are no RA training's params key:
+    each variant's training depends on its view file, which holds exactly the keys it reads (from
+    train_ra.variants in params.yaml: ra-plain reweights nothing and has no prior)."""
+    _, dvc_stages, _ = graphs
+    trainings = {n: s for n, s in dvc_stages.items() if n.startswith(("train_ra@", "train_ra_seed@"))}
+    assert len(trainings) >= 5
+    for name, stage in trainings.items():
+        assert not stage.params & {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight", "train_ra.gan_weight"}
+        variant = re.search(r"(ra-[a-z]+)", name).group(1)
+        assert f"data/checked/train_ra/{variant}.json" in stage.deps, name
+    p = parse_params(read_yaml(REPO / "params.yaml")).train_ra
+    assert ra_variant_view(p, "ra-plain") == {}
+    assert ra_variant_view(p, "ra-cr") == {"train_ra.beta": p.beta, "train_ra.epsilon": p.epsilon}
+    assert set(ra_variant_view(p, "ra-full")) == {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight",
+                                                  "train_ra.kl_direction"}
+    assert set(ra_variant_view(p, "ra-gan")) == {"train_ra.beta", "train_ra.epsilon", "train_ra.gan_weight"}
+    recorded = ra_variant_reads(p, "ra-plain")  # what its train.json records
+    assert "beta" not in recorded and "gan_weight" not in recorded and recorded["denominator"] == p.denominator
+
+
+def test_changing_beta_reruns_the_reweighting_variants_not_ra_plain_in_both_runners(tmp_path):
+    """Real runs of the cheap part (check_params and the views), then train_ra.beta changed: DVC finds
+    train_ra@nuscenes-ra-cr stale and ra-plain not (their other deps are stand-in files, committed to dvc.lock
+    as if trained); Snakemake plans the views of ra-cr, ra-full and ra-gan, so their trainings, not ra-plain's."""
+    root = copy_repo(tmp_path)
+    env = {**os.environ, "DVC_NO_ANALYTICS": "1", "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    run = functools.partial(subprocess.run, cwd=root, env=env, capture_output=True, text=True, check=True)
+    run(["dvc", "repro", "train_ra_params"])
+    ra = ["train_ra@nuscenes-ra-plain", "train_ra@nuscenes-ra-cr"]
+    for path in ("data/index/nuscenes/x", "data/prior/nuscenes/x", "models/nuscenes/day/x", "models/nuscenes/sa-cv/x",
+                 "models/nuscenes/ra-plain/x", "models/nuscenes/ra-cr/x", "reports/plots/nuscenes/ra-plain.tsv",
+                 "reports/plots/nuscenes/ra-cr.tsv"):
+        (root / path).parent.mkdir(parents=True, exist_ok=True)
+        (root / path).write_text("stand-in\n")
+    run(["dvc", "commit", "--force", *ra])
+    views = {p.name: p.read_bytes() for p in (root / "data/checked/train_ra").glob("*.json")}
+    targets = [f"data/checked/train_ra/{v}.json" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")]
+    run(["snakemake", "--cores", "1", "--forceall", *targets])  # so Snakemake records the params it ran with
+    params_tool.main(["use", "--params", str(root / "params.yaml"), "--set", "train_ra.beta=2.5"])
+    dry = run(["snakemake", "--cores", "1", "-n", *targets])
+    planned = dag._dry_run_jobs(dry.stdout + "\n" + dry.stderr)
+    assert sorted(o for job in planned for o in job["output"]) == targets[1:]
+    run(["dvc", "repro", "train_ra_params"])
+    changed = sorted(n for n, old in views.items() if (root / "data/checked/train_ra" / n).read_bytes() != old)
+    assert changed == ["ra-cr.json", "ra-full.json", "ra-gan.json"]
+    assert set(json.loads(run(["dvc", "status", "--json", *ra]).stdout)) == {"train_ra@nuscenes-ra-cr"}

@@ -123,14 +123,17 @@ def test_one_param_change_reruns_exactly_its_readers(runs):
     dvc_root, smk_root, _, _ = runs
     for root in (dvc_root, smk_root):
         run(["syn2real", "params", "use", "--set", "train_ra.beta=2.0"], root)
-    # train_ra.beta is read by the RA training and by the consistency-map figure (C uses beta), nothing else.
-    # check_params tracks the whole file and reruns, but writes the same content: nothing downstream reruns for it
-    assert stale_dvc_stages(dvc_root) == {"check_params", "train_ra@nuscenes-ra-full", "figures@nuscenes"}
-    assert stale_snakemake_rules(smk_root) == {"train_ra": 1, "evaluate": 2, "figures": 1, "tables": 1}
+    # train_ra.beta is read by the reweighting RA variants (through their params view) and by the consistency-map
+    # figure (C uses beta), nothing else. check_params tracks the whole file and reruns, but writes the same
+    # content: nothing downstream reruns for it; so do the views under DVC (ra-plain's stays the same).
+    views = {f"train_ra_params@{v}" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")}
+    assert stale_dvc_stages(dvc_root) == {"check_params", "figures@nuscenes"} | views
+    assert stale_snakemake_rules(smk_root) == {"train_ra_params": 1, "train_ra": 1, "evaluate": 2, "figures": 1,
+                                               "tables": 1}
     log = run(["dvc", "repro"], dvc_root)
     ran = set(re.findall(r"Running stage '([^']+)'", log))
     assert ran == {"check_params", "train_ra@nuscenes-ra-full", "figures@nuscenes", "evaluate@nuscenes-nuscenes-ra-full-single",
-                   "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"}
+                   "evaluate@drivingstereo-nuscenes-ra-full-single", "tables"} | views
 
 
 def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
@@ -150,6 +153,12 @@ def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
     assert list(metrics_diff) == ["reports/headline.json"], sorted(metrics_diff)  # headline only, one screen
     changed = {key for key in metrics_diff["reports/headline.json"] if "ra-full" in key}
     assert changed, f"no ra-full headline metric changed: {metrics_diff}"
+    for args in (["--only-changed", "--drop", r"^(data|models|reports|src|docs)(/|$)"],  # the README's commands
+                 ["--drop", ".*", "--keep", r"^(Experiment|Created|train_ra\.beta|table[14]/ra-full-.*\.night\.abs_rel)$"]):
+        table = subprocess.run(["dvc", "exp", "show", "--no-pager", *args], cwd=dvc_root, text=True, check=True,
+                               capture_output=True, env={**ENV, "COLUMNS": "100000"}).stdout  # unclipped width
+        assert "train_ra.beta" in table and "ra-full-single.night.abs_rel" in table, table
+        assert max(map(len, table.splitlines())) <= 200, table
     plots = run(["dvc", "plots", "diff", "--json"], dvc_root)
     assert "ra-full" in plots
     # Snakemake: --config overrides one key over params.yaml; the plan reruns only the readers of that key

@@ -2,6 +2,7 @@
 
     syn2real params check                       # validate every section and the files it names; exit 1 if bad
     syn2real params schema                      # write workflow/schemas/params.schema.json (Snakemake validate())
+    syn2real params view --variant ra-cr --out data/checked/train_ra/ra-cr.json   # the keys only ra-cr reads
     syn2real params use params/tiny.yaml        # merge a profile over the current params.yaml
     syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes
 
@@ -18,7 +19,7 @@ from typing import Any
 import yaml
 
 from syn2real.config import (default_params_path, SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
-                              parse_params, read_yaml, validate_all)
+                              parse_params, ra_variant_view, read_yaml, validate_all)
 from syn2real.io import write_json, write_text
 
 
@@ -49,11 +50,12 @@ def merged_params(base: dict, profiles: list[dict], assignments: list[str]) -> d
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="syn2real params", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("action", choices=["check", "use", "schema"])
+    parser.add_argument("action", choices=["check", "use", "schema", "view"])
     parser.add_argument("profiles", nargs="*", type=Path, help="override files merged in order")
     parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--params", type=Path, default=Path(default_params_path()))
-    parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema: where to write it")
+    parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema / view: where to write it")
+    parser.add_argument("--variant", help="view: the RA variant (a key of train_ra.variants)")
     parser.add_argument("--stamp", type=Path, default=None,
                         help="check: also write this file, whose content is the same whenever the params are "
                              "valid (stage check_params: every stage depends on it, so it runs first)")
@@ -63,6 +65,9 @@ def main(argv: list[str]) -> int:
         print(f"{args.out}: JSON schema of params written.")
         return 0
     base = read_yaml(args.params)
+    if args.action == "view":  # stage train_ra_params: the values only this variant reads, as a file to depend on
+        write_json(args.out, ra_variant_view(parse_params(base).train_ra, args.variant))
+        return 0
     if args.action == "check":
         missing = missing_files(parse_params(base))
         if missing:

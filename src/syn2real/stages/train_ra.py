@@ -6,7 +6,7 @@ from pathlib import Path
 
 import torch
 
-from syn2real.config import ParamsError
+from syn2real.config import ParamsError, ra_variant_reads
 from syn2real.data.dataset import DepthDataset, load_index
 from syn2real.losses.dist_day import read_prior
 from syn2real.train import setup
@@ -39,7 +39,7 @@ def main(argv: list[str]) -> int:
                             lr=params["train"].lr)
     config = {"stage": "train_ra", "variant": args.variant, "dataset": args.dataset,
               "inputs": setup.file_digest(args.index / "train.csv", args.day, args.sa, args.prior),
-              "ra": {k: v for k, v in setup.sections(params, "train_ra")["train_ra"].items() if k != "variants"},
+              "ra": ra_variant_reads(p, args.variant),  # only what this variant reads: its stage tracks no more
               "v": variant.__dict__, **setup.sections(params, "model", "data", "prior")}
     config["cv_edge_mask"] = params["train_sa"].cv_edge_mask
     fit(objective, dataset, params["train"], epochs=p.epochs, lr=params["train"].lr, out_dir=args.out,
