@@ -342,7 +342,10 @@ train_ra:
   gan_weight: 0.01             # weight of the depth-map discriminator loss in ra-gan
   static_camera_p: 0.25        # student-only static-camera augmentation (as train_sa)
   zero_pose_p: 0.25            # student-only zero-pose augmentation (as train_sa)
-  variants:                    # per RA variant: consistency reweighting on/off and which structure prior
+  # per RA variant: consistency reweighting on/off and which structure prior. Only variants with reweight: true
+  # read beta and epsilon, only prior: kl reads kl_weight / kl_direction, only prior: gan reads gan_weight
+  # (stage train_ra_params), so changing one of these reruns just those variants.
+  variants:
     ra-plain: {reweight: false, prior: none}   # pseudo-labels only (W = 1), no prior
     ra-cr: {reweight: true, prior: none}       # consistency reweighting
     ra-full: {reweight: true, prior: kl}       # CR + KL structure prior: the paper's method

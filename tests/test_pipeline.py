@@ -157,7 +157,7 @@ def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
                  ["--drop", ".*", "--keep", r"^(Experiment|Created|train_ra\.beta|table[14]/ra-full-.*\.night\.abs_rel)$"]):
         table = subprocess.run(["dvc", "exp", "show", "--no-pager", *args], cwd=dvc_root, text=True, check=True,
                                capture_output=True, env={**ENV, "COLUMNS": "100000"}).stdout  # unclipped width
-        assert "train_ra.beta" in table and "ra-full-single.night.abs_rel" in table, table
+        assert "train_ra.beta" in table and "table1/ra-full-single." in table, table
         assert max(map(len, table.splitlines())) <= 200, table
     plots = run(["dvc", "plots", "diff", "--json"], dvc_root)
     assert "ra-full" in plots
