@@ -13,6 +13,14 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 os.environ.setdefault("DVC_NO_ANALYTICS", "1")
 os.environ.setdefault("SYN2REAL_NO_STAGE_LOG", "1")
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    import torch
+
+    # `pytest -n 2` on 2 cores: one torch thread per worker process, so the two workers do not fight over the
+    # cores. Only in-process: the environment (OMP_NUM_THREADS) stays as it is, so the DVC and Snakemake runs
+    # the tests start keep torch's default thread count, which Snakemake's `threads: workflow.cores` matches
+    # (their outputs are compared bit for bit).
+    torch.set_num_threads(1)
 
 
 def has_cuda() -> bool:
@@ -21,7 +29,25 @@ def has_cuda() -> bool:
     return torch.cuda.is_available()
 
 
+# The modules that run whole DAGs, longest first. Under `pytest -n 2 --dist loadfile --no-loadscope-reorder`
+# (the README's command) each module goes to one worker in this order, so the longest starts at once on one
+# worker while the other takes the rest; in file order test_pipeline would start halfway through the suite.
+LONGEST_FIRST = ("test_pipeline", "test_real_dag", "test_reliability", "test_train_objectives", "test_bad_input",
+                 "test_train_loop", "test_predict_memory", "test_runner_guard")
+
+
+def run_longest_first(items: list) -> None:
+    """Reorder `items` in place: LONGEST_FIRST's modules first, in that order; the rest keep theirs."""
+    def rank(item) -> int:
+        name = item.module.__name__.rsplit(".", 1)[-1] if item.module else ""
+        return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
+
+    items.sort(key=rank)  # stable: the order inside each module, and among the others, is pytest's
+
+
 def pytest_collection_modifyitems(config, items):
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        run_longest_first(items)
     if has_cuda():
         return
     skip = pytest.mark.skip(reason="needs a CUDA device")

@@ -20,7 +20,8 @@ def test_ci_lints_then_runs_the_readme_test_command():
     ci = _commands((REPO / ".ci" / "run").read_text())
     block = re.search(r"## Test\n\n```bash\n(.*?)```", (REPO / "README.md").read_text(), re.S).group(1)
     readme_test = block.splitlines()[0].split("#")[0].strip()
-    assert readme_test == "python -m pytest -q" and ci[-1] == readme_test
+    assert readme_test == "python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder"
+    assert ci[-1] == readme_test
     assert ci.index("ruff check .") < len(ci) - 1  # the lint runs first and stops CI on a finding
     assert "ruff" in (REPO / "pyproject.toml").read_text().split("[project.optional-dependencies]")[1].split("\n")[1]
 
