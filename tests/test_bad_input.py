@@ -159,7 +159,8 @@ def damage_image(victim, damage: str):
 
 @pytest.mark.parametrize("damage", ["missing", "corrupt", "truncated", "wrong_size"])
 def test_dataset_names_a_bad_image(world, tmp_path, damage):
-    from syn2real.data.dataset import DepthDataset, load_index
+    from syn2real.data.dataset import DepthDataset
+    from syn2real.data.frames import load_index
 
     raw, index, val = broken_copy(world, tmp_path)
     victim = damage_image(raw / val["image"].iloc[0], damage)

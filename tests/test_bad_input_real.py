@@ -150,7 +150,7 @@ def test_truncated_jpeg_is_named_at_evaluation(real, tmp_path, capsys):
 
 def test_truncation_check_has_no_false_alarms(tmp_path):
     """Complete files pass, also with padding or data after the end marker; cut ones are caught."""
-    from syn2real.data.dataset import read_depth, read_rgb, truncation
+    from syn2real.data.frames import read_depth, read_rgb, truncation
 
     img = np.random.default_rng(1).integers(0, 255, (40, 60, 3), dtype=np.uint8)
     depth = np.random.default_rng(1).integers(1, 60000, (40, 60)).astype(np.uint16)
@@ -225,7 +225,7 @@ def test_drivingstereo_missing_image(tmp_path):
 
 def test_real_image_damaged_after_split_names_the_download(tmp_path):
     """Read-time messages for real data (training, evaluation) point at the download, per dataset."""
-    from syn2real.data.dataset import read_rgb
+    from syn2real.data.frames import read_rgb
 
     stamps = write_fake_robotcar(tmp_path / "robotcar", image_size=(64, 48))
     victim = tmp_path / "robotcar" / RC_SCENES[0] / "stereo" / "left" / f"{stamps[RC_SCENES[0]][3]}.png"

@@ -14,8 +14,8 @@ import torch.nn.functional as F
 
 from fakes.raw_fake import write_fake_raw
 from syn2real.data import index as index_lib
-from syn2real.data.dataset import (DepthDataset, apply_jitter, flip_intrinsics, read_rgb, sample_jitter,
-                                   scale_intrinsics)
+from syn2real.data.dataset import DepthDataset, apply_jitter, sample_jitter
+from syn2real.data.frames import flip_intrinsics, read_rgb, scale_intrinsics
 from syn2real.data.paired import PairedImages, build_sa_dataset, paired_relpath
 from syn2real.errors import DataError
 

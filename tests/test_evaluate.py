@@ -173,7 +173,7 @@ def test_stage_on_a_real_weights_folder_and_a_broken_one(tmp_path, fake_index, s
 
 def test_constant_baseline_predicts_the_train_median_everywhere(tmp_path, fake_index):
     """The constant reference: median of the train split's GT; with no train GT, the evaluated split's."""
-    from syn2real.data.dataset import load_index, read_depth
+    from syn2real.data.frames import load_index, read_depth
 
     index, samples = fake_index
     val_rows, root = load_index(index, "val")

@@ -199,7 +199,7 @@ def test_stage_writes_both_figures_and_the_gap_metric(tiny_world, capsys):
 def test_synthetic_images_are_exactly_the_pair_stages(tiny_world, tmp_path):
     """Φ_aug of the oracle day image equals what `syn2real pair` writes for that image."""
     from syn2real.augment import ClassicalTranslator
-    from syn2real.data.dataset import read_rgb
+    from syn2real.data.frames import read_rgb
     from syn2real.stages.pair import translate_all
 
     _, params_path, raw, _ = tiny_world

@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from syn2real.evaluation.aggregate import aggregate_rows, condition_groups
+from syn2real.evaluation.aggregate import METRIC_NAMES, aggregate_rows, condition_groups
 from syn2real.evaluation.metrics import (
-    METRIC_NAMES,
     compute_depth_metrics,
     evaluate_batch,
     evaluate_image,
@@ -168,7 +167,8 @@ def test_batched_evaluation_matches_numpy_reference_per_image(median_scaling):
 
 
 def test_depth_range_sums_by_hand():
-    from syn2real.evaluation.metrics import depth_range_sums, range_names
+    from syn2real.evaluation.aggregate import range_names
+    from syn2real.evaluation.metrics import depth_range_sums
 
     # image 0: gt 2 m (pred 3: |d|/gt = 0.5, ln 1.5) and 30 m (pred 15: 0.5, ln 0.5); image 1: gt 50 m exact
     gt = torch.tensor([2.0, 30.0, 50.0])

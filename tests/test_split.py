@@ -208,7 +208,9 @@ def test_cli_errors_name_the_path(raw, tmp_path):
 def test_real_source_dispatches_to_adapter_and_resolves_computed_gt(raw, tmp_path, monkeypatch):
     import cv2
 
-    from syn2real.data.dataset import DepthDataset, load_index
+    from syn2real.data.dataset import DepthDataset
+
+    from syn2real.data.frames import load_index
 
     samples = index_lib.build_samples(_frames(raw), "depth")
     calls = {}

@@ -96,7 +96,7 @@ class ExternalTranslator:
         return external_path(self.root, self.external_root, condition, key)
 
     def translate(self, image: np.ndarray, condition: str, key: str) -> np.ndarray:
-        from syn2real.data.dataset import read_rgb, resize
+        from syn2real.data.frames import read_rgb, resize
 
         path = self.path(condition, key)
         if not path.is_file():

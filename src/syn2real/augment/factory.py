@@ -9,7 +9,7 @@ import pandas as pd
 
 from syn2real.augment import ClassicalTranslator, ExternalTranslator, Translator
 from syn2real.config import PairParams
-from syn2real.data.dataset import read_rgb, resize
+from syn2real.data.frames import read_rgb, resize
 
 
 def _load(root: Path, rels: list[str], size: tuple[int, int]) -> list[np.ndarray]:

@@ -8,14 +8,18 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import pandas as pd
-import torch
 
 from syn2real.config import DataParams
-from syn2real.data.dataset import FRAME_COLUMN, DepthDataset
+from syn2real.data.frames import FRAME_COLUMN
 from syn2real.errors import DataError
+
+if TYPE_CHECKING:  # torch only where a dataset is built, so `pair` (manifest helpers) starts without it
+    import torch
+
+    from syn2real.data.dataset import DepthDataset
 
 MANIFEST_COLUMNS = ("condition", "image", "paired")
 _FIX = "run `dvc repro pair` (or `syn2real pair --dataset <ds> --index data/index/<ds> --out {paired}`)"
@@ -64,6 +68,8 @@ class PairedImages:
 
     def choose(self, gen: torch.Generator) -> str:
         """One condition drawn with probabilities `self.shares`."""
+        import torch
+
         u, acc = torch.rand((), generator=gen).item(), 0.0
         for condition, share in self.shares.items():
             acc += share
@@ -92,5 +98,7 @@ def build_sa_dataset(index: pd.DataFrame, root: str | Path, paired_dir: str | Pa
     if day.empty:
         raise DataError("the train split has no daytime samples, so SA has nothing to translate; check "
                         "'split.fractions' and the world's condition shares in params.yaml.")
+    from syn2real.data.dataset import DepthDataset
+
     return DepthDataset.from_params(day, root, data, train=True, seed=seed, frame_ids=frame_ids,
                                     image_override=PairedImages(paired_dir, mix))

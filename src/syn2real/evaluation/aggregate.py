@@ -11,9 +11,19 @@ from __future__ import annotations
 from typing import Callable, Iterable, Mapping, Sequence
 
 from syn2real.config import CONDITIONS
-from syn2real.evaluation.metrics import METRIC_NAMES
+
+# The seven metrics of `evaluation.metrics`, in table order (kept here, torch-free, for `tables`).
+METRIC_NAMES: tuple[str, ...] = ("abs_rel", "sq_rel", "rmse", "rmse_log", "a1", "a2", "a3")
 
 MEDIAN_SUFFIX = "_median"
+
+# Ground-truth depth ranges (m) of the per-range diagnostics (metrics.depth_range_sums); the last one is open.
+DEPTH_RANGES: tuple[float, ...] = (0.0, 5.0, 10.0, 20.0, 40.0, float("inf"))
+
+
+def range_names(edges: tuple[float, ...] = DEPTH_RANGES) -> list[str]:
+    """Column stems of the ranges: ``0_5``, ``5_10``, ..., ``40_inf``."""
+    return [f"{lo:g}_{hi:g}" for lo, hi in zip(edges[:-1], edges[1:])]
 
 
 def condition_groups(label: str) -> list[str]:

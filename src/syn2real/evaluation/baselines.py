@@ -45,7 +45,7 @@ class ConstantDepth(torch.nn.Module):
 
 def median_gt_depth(index_dir: Path, split: str) -> float | None:
     """Median of the valid ground-truth depths of one split (about 200 maps), None if it has no GT."""
-    from syn2real.data.dataset import load_index, read_depth
+    from syn2real.data.frames import load_index, read_depth
 
     rows, root = load_index(index_dir, split, require_rows=False)
     paths = [p for p in rows.get("depth_gt", pd.Series(dtype=str)).dropna() if str(p)]

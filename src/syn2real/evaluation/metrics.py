@@ -15,7 +15,8 @@ import dataclasses
 import torch
 import torch.nn.functional as F
 
-METRIC_NAMES: tuple[str, ...] = ("abs_rel", "sq_rel", "rmse", "rmse_log", "a1", "a2", "a3")
+from syn2real.evaluation.aggregate import DEPTH_RANGES, range_names
+
 
 # WeatherDepth's DrivingStereo protocol: every gt > 0 pixel is scored, median scaling always on.
 WEATHERDEPTH_MIN_DEPTH = 1e-3
@@ -55,15 +56,6 @@ def segment_depth_metrics(gt: torch.Tensor, pred: torch.Tensor, rows: torch.Tens
         "a2": mean((thresh < 1.25**2).double()),
         "a3": mean((thresh < 1.25**3).double()),
     }
-
-
-# Ground-truth depth ranges (m) of the per-range diagnostics; the last one is open.
-DEPTH_RANGES: tuple[float, ...] = (0.0, 5.0, 10.0, 20.0, 40.0, float("inf"))
-
-
-def range_names(edges: tuple[float, ...] = DEPTH_RANGES) -> list[str]:
-    """Column stems of the ranges: ``0_5``, ``5_10``, ..., ``40_inf``."""
-    return [f"{lo:g}_{hi:g}" for lo, hi in zip(edges[:-1], edges[1:])]
 
 
 def depth_range_sums(gt: torch.Tensor, pred: torch.Tensor, rows: torch.Tensor, num_rows: int,

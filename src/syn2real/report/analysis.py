@@ -87,7 +87,7 @@ def load_oracle_frames(raw: Path, rows: Iterable[Mapping[str, str]], translate: 
         translate_size, net_size: (H, W).
         gt_column: `lidar` (nuScenes-like evaluation) or `depth` (dense).
     """
-    from syn2real.data.dataset import read_depth, read_rgb, resize, scale_intrinsics
+    from syn2real.data.frames import read_depth, read_rgb, resize, scale_intrinsics
 
     raw, frames = Path(raw), []
     for (scene, frame), per in group_oracle(rows).items():

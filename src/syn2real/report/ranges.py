@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from syn2real.evaluation.aggregate import condition_groups, group_members
-from syn2real.evaluation.metrics import range_names
+from syn2real.evaluation.aggregate import range_names
 from syn2real.report.specs import TABLES
 
 CONDITIONS = ("day", "night", "rain")

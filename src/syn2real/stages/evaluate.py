@@ -53,7 +53,7 @@ def default_split(params: dict, test: str) -> str:
 
 def read_split(index_dir: Path, split: str) -> tuple[pd.DataFrame, Path]:
     """The rows of one index split and their root; an empty split is a DataError naming the fix."""
-    from syn2real.data.dataset import load_index
+    from syn2real.data.frames import load_index
 
     rows, root = load_index(index_dir, split, require_rows=False)
     if rows.empty:

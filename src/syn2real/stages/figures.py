@@ -41,7 +41,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 def make_translate(params: dict, index: Path, size: tuple[int, int]) -> Any:
     """Φ_aug as the pair stage builds it (the learned translator is refitted on the train split)."""
-    from syn2real.data.dataset import load_index
+    from syn2real.data.frames import load_index
     from syn2real.augment.factory import make_translator
 
     pair = params["pair"]
@@ -69,7 +69,8 @@ def gap_stage(args: argparse.Namespace, params: dict, model: Any, device: torch.
 
 def consistency_rows(args: argparse.Namespace, params: dict, day: Any, sa: Any, device: torch.device) -> list:
     """Panels (image, D_day, D_syn, C as numpy) of a few real night / rain rows of val, else train."""
-    from syn2real.data.dataset import DepthDataset, load_index
+    from syn2real.data.dataset import DepthDataset
+    from syn2real.data.frames import load_index
     from syn2real.evaluation.loading import network_size
     from syn2real.report import analysis
 
@@ -95,7 +96,7 @@ def consistency_rows(args: argparse.Namespace, params: dict, day: Any, sa: Any, 
 
 def draw_distributions(args: argparse.Namespace, params: dict, models: dict[str, Any], device: torch.device) -> None:
     """Paper Fig. 3c-d: each model's predicted-depth distribution per condition on the train split."""
-    from syn2real.data.dataset import load_index
+    from syn2real.data.frames import load_index
     from syn2real.losses.dist_day import condition_histograms
     from syn2real.report.distributions import draw_depth_distributions
 

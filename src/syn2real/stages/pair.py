@@ -19,7 +19,7 @@ from tqdm import tqdm
 from syn2real.augment import Translator
 from syn2real.augment.factory import make_translator
 from syn2real.config import DATASETS, load_params, default_params_path
-from syn2real.data.dataset import FRAME_COLUMN, load_index, read_rgb, resize
+from syn2real.data.frames import FRAME_COLUMN, load_index, read_rgb, resize
 from syn2real.data.paired import MANIFEST_COLUMNS, paired_relpath
 from syn2real.errors import DataError
 from syn2real.io import atomic_path

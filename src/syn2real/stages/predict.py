@@ -41,7 +41,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 def read_image(path: str | Path) -> np.ndarray:
     """RGB uint8 (H, W, 3); an unreadable, missing or truncated file raises UserError naming it."""
-    from syn2real.data.dataset import truncation
+    from syn2real.data.frames import truncation
 
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:

@@ -21,7 +21,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--params", default=default_params_path())
     args = parser.parse_args(argv)
     params = load_params(args.params)
-    from syn2real.data.dataset import load_index
+    from syn2real.data.frames import load_index
     from syn2real.losses.dist_day import condition_histograms, prior_tsv
     from syn2real.train import setup
     from syn2real.train.distributed import DistInfo, default_device

@@ -14,7 +14,9 @@ from typing import Any
 import pandas as pd
 import torch
 
-from syn2real.data.dataset import DepthDataset, load_index
+from syn2real.data.dataset import DepthDataset
+
+from syn2real.data.frames import load_index
 from syn2real.errors import DataError, UserError
 from syn2real.evaluation.inference import EvalProtocol
 from syn2real.train import setup

@@ -7,7 +7,8 @@ from pathlib import Path
 import torch
 
 from syn2real.config import ParamsError, ra_variant_reads
-from syn2real.data.dataset import DepthDataset, load_index
+from syn2real.data.dataset import DepthDataset
+from syn2real.data.frames import load_index
 from syn2real.losses.dist_day import read_prior
 from syn2real.train import setup
 from syn2real.train.loop import fit

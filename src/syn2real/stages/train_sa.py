@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from syn2real.config import ParamsError
-from syn2real.data.dataset import load_index
+from syn2real.data.frames import load_index
 from syn2real.data.paired import build_sa_dataset
 from syn2real.train import setup
 from syn2real.train.loop import fit
