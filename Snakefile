@@ -69,11 +69,12 @@ def tracked(find):
 def tracked_view(find):
     """A params view job (train_ra_params) is tracked by its content, the values its variant reads: DVC reruns
     every view on any key it lists and skips the unchanged downstream by hash; Snakemake reruns whatever follows
-    a rerun job, so it reruns a view only when its content changes."""
+    a rerun job, so it reruns a view only when its content changes. (A rerun prior job still reruns every view
+    after it, hence every RA training: Snakemake plans before it runs, DVC compares hashes as it goes.)"""
     def values(wc):
-        key = find(wc).name.split("@", 1)[1]
-        return {f"train_ra.variants.{key}": dag.lookup(f"train_ra.variants.{key}", PARAMS),
-                **ra_variant_view(SECTIONS["train_ra"], key)}
+        variant = find(wc).item["variant"]
+        return {f"train_ra.variants.{variant}": dag.lookup(f"train_ra.variants.{variant}", PARAMS),
+                **ra_variant_view(SECTIONS["train_ra"], variant, SECTIONS["prior"])}
     return values
 
 

@@ -8,9 +8,9 @@
 # `split` read raw frames only through the index, whose meta.json carries the digest of every raw file, so
 # data/index/<ds> stands for data/raw/<ds> as their dependency (a no-op `dvc repro` then hash-checks far fewer
 # files). Seed replicates (dag.replicates) reuse the training and evaluation bodies below (YAML anchors) with
-# `--seed <s>` and `-s<s>` names; they share the one day model and prior. The train_ra keys only some RA
-# variants read reach their trainings through data/checked/train_ra/<variant>.json (stage train_ra_params),
-# as DVC cannot template a per-variant params list.
+# `--seed <s>` and `-s<s>` names; they share the one day model and prior. What only some RA variants read
+# (train_ra keys; the prior section and Dist_day for the KL prior) reaches their trainings through
+# data/checked/train_ra/<ds>-<variant>/ (stage train_ra_params), as DVC cannot template per-variant deps.
 
 stages:
   check_params:
@@ -100,14 +100,16 @@ stages:
     outs: ["models/${item.dataset}/${item.variant}-s${item.seed}",
            "reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv": {cache: false}]
 
-  train_ra_params:  # the train_ra values only some variants read (config.RA_SWITCHED_KEYS), one file per variant
-    foreach: "${train_ra.variants}"
-    do:
-      cmd: syn2real params view --variant ${key} --out data/checked/train_ra/${key}.json
-      deps: [data/checked/params.txt, src/syn2real/config.py, src/syn2real/stages/params_tool.py]
-      params: ["train_ra.variants.${key}", train_ra.beta, train_ra.epsilon, train_ra.kl_weight, train_ra.kl_direction,
-               train_ra.gan_weight]
-      outs: ["data/checked/train_ra/${key}.json"]
+  train_ra_params:  # what only some RA variants read (config.ra_variant_view), one folder per dataset x variant
+    matrix: {dataset: "${dag.train_datasets}", variant: "${train_ra.variants}"}
+    cmd: >-
+      syn2real params view --variant ${item.variant} --prior data/prior/${item.dataset}/dist_day.tsv
+      --out data/checked/train_ra/${item.dataset}-${item.variant}
+    deps: [data/checked/params.txt, "data/prior/${item.dataset}", src/syn2real/config.py,
+           src/syn2real/stages/params_tool.py]
+    params: ["train_ra.variants.${item.variant}", train_ra.beta, train_ra.epsilon, train_ra.kl_weight,
+             train_ra.kl_direction, train_ra.gan_weight, prior]
+    outs: ["data/checked/train_ra/${item.dataset}-${item.variant}"]
 
   train_ra:
     foreach: "${dag.ra_runs}"
@@ -115,16 +117,15 @@ stages:
       cmd: >-
         syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
         --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}
-        --prior data/prior/${item.dataset}/dist_day.tsv --out models/${item.dataset}/${item.variant}
+        --view data/checked/train_ra/${item.dataset}-${item.variant} --out models/${item.dataset}/${item.variant}
         --plots reports/plots/${item.dataset}/${item.variant}.tsv
-      deps: [data/checked/params.txt, "data/checked/train_ra/${item.variant}.json", "data/index/${item.dataset}",
-             "models/${item.dataset}/day", "models/${item.dataset}/${train_ra.init_from}", "data/prior/${item.dataset}",
+      deps: [data/checked/params.txt, "data/checked/train_ra/${item.dataset}-${item.variant}",
+             "data/index/${item.dataset}", "models/${item.dataset}/day", "models/${item.dataset}/${train_ra.init_from}",
              src/syn2real/models, src/syn2real/losses, src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py,
              src/syn2real/stages/train_ra.py]
       params: [model, train, data, train_ra.epochs, train_ra.init_from, train_ra.denominator, train_ra.cd_weight,
                train_ra.cv_weight, train_ra.pose_weight, train_ra.static_camera_p, train_ra.zero_pose_p,
-               train_ra.batch_norm, train_ra.convergence, "train_ra.variants.${item.variant}", train_sa.cv_edge_mask,
-               prior]
+               train_ra.batch_norm, train_ra.convergence, "train_ra.variants.${item.variant}", train_sa.cv_edge_mask]
       outs: ["models/${item.dataset}/${item.variant}", "reports/plots/${item.dataset}/${item.variant}.tsv": {cache: false}]
 
   train_ra_seed:
@@ -134,12 +135,12 @@ stages:
     cmd: >-
       syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
       --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
-      --prior data/prior/${item.dataset}/dist_day.tsv --out models/${item.dataset}/${item.variant}-s${item.seed}
+      --view data/checked/train_ra/${item.dataset}-${item.variant} --out models/${item.dataset}/${item.variant}-s${item.seed}
       --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
-    deps: [data/checked/params.txt, "data/checked/train_ra/${item.variant}.json", "data/index/${item.dataset}",
-           "models/${item.dataset}/day", "models/${item.dataset}/${train_ra.init_from}-s${item.seed}",
-           "data/prior/${item.dataset}", src/syn2real/models, src/syn2real/losses, src/syn2real/train, src/syn2real/data,
-           src/syn2real/geometry.py, src/syn2real/stages/train_ra.py]
+    deps: [data/checked/params.txt, "data/checked/train_ra/${item.dataset}-${item.variant}", "data/index/${item.dataset}",
+           "models/${item.dataset}/day", "models/${item.dataset}/${train_ra.init_from}-s${item.seed}", src/syn2real/models,
+           src/syn2real/losses, src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py,
+           src/syn2real/stages/train_ra.py]
     outs: ["models/${item.dataset}/${item.variant}-s${item.seed}",
            "reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv": {cache: false}]
 

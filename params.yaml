@@ -343,8 +343,8 @@ train_ra:
   static_camera_p: 0.25        # student-only static-camera augmentation (as train_sa)
   zero_pose_p: 0.25            # student-only zero-pose augmentation (as train_sa)
   # per RA variant: consistency reweighting on/off and which structure prior. Only variants with reweight: true
-  # read beta and epsilon, only prior: kl reads kl_weight / kl_direction, only prior: gan reads gan_weight
-  # (stage train_ra_params), so changing one of these reruns just those variants.
+  # read beta and epsilon, only prior: kl reads kl_weight / kl_direction, the prior section and Dist_day, only
+  # prior: gan reads gan_weight (stage train_ra_params), so changing one of these reruns just those variants.
   variants:
     ra-plain: {reweight: false, prior: none}   # pseudo-labels only (W = 1), no prior
     ra-cr: {reweight: true, prior: none}       # consistency reweighting

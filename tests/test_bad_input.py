@@ -586,3 +586,15 @@ def test_bad_image_read_in_a_loader_worker_is_one_paragraph(world, tmp_path, cap
     msg = error_of(argv, capsys)
     assert f"cannot read image '{victim}'" in msg
     assert_no_metrics(out)
+
+
+def test_a_kl_variant_view_without_its_prior_table_names_the_prior_stage(tmp_path, capsys):
+    """The view of a KL variant copies Dist_day: a missing table stops it with the fix and leaves no folder;
+    a variant without the KL prior needs no table."""
+    out = tmp_path / "checked" / "nuscenes-ra-full"
+    code = main(["params", "view", "--variant", "ra-full", "--prior", str(tmp_path / "none.tsv"), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code != 0 and "KL prior" in err and "dvc repro prior" in err and not out.exists()
+    plain = tmp_path / "checked" / "nuscenes-ra-plain"
+    assert main(["params", "view", "--variant", "ra-plain", "--out", str(plain)]) == 0
+    assert json.loads((plain / "params.json").read_text()) == {} and not (plain / "dist_day.tsv").exists()

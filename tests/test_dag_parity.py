@@ -97,7 +97,7 @@ def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(gra
     assert len(added) == 2 * per_seed and all("_seed@" in n for n in added), added
     assert "train_ra_seed@nuscenes-ra-full-12" in added and "evaluate_seed@nuscenes-sa-cv-multi-11" in added
     ra12 = dvc_stages["train_ra_seed@nuscenes-ra-full-12"]
-    assert {"models/nuscenes/sa-cv-s12", "models/nuscenes/day", "data/prior/nuscenes"} <= ra12.deps
+    assert {"models/nuscenes/sa-cv-s12", "models/nuscenes/day", "data/checked/train_ra/nuscenes-ra-full"} <= ra12.deps
     assert "--seed 12" in ra12.cmd
     changed = [n for n in base_dvc if base_dvc[n] != dvc_stages[n]]
     assert changed == ["tables"], changed
@@ -125,49 +125,82 @@ def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):
 
 
 def test_a_variant_only_key_is_tracked_by_exactly_the_variants_that_read_it(graphs):
-    """train_ra.beta / epsilon (consistency reweighting), kl_* and gan_weight are no RA training's params key:
-    each variant's training depends on its view file, which holds exactly the keys it reads (from
-    train_ra.variants in params.yaml: ra-plain reweights nothing and has no prior)."""
+    """train_ra.beta / epsilon (consistency reweighting), kl_* and gan_weight, the prior section and Dist_day
+    are no RA training's params key or dependency: each run's training depends on its view folder, which holds
+    exactly what its variant reads (from train_ra.variants in params.yaml: ra-plain reweights nothing and has
+    no prior; ra-full's KL prior reads the prior section and Dist_day)."""
     _, dvc_stages, _ = graphs
     trainings = {n: s for n, s in dvc_stages.items() if n.startswith(("train_ra@", "train_ra_seed@"))}
     assert len(trainings) >= 5
     for name, stage in trainings.items():
-        assert not stage.params & {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight", "train_ra.gan_weight"}
-        variant = re.search(r"(ra-[a-z]+)", name).group(1)
-        assert f"data/checked/train_ra/{variant}.json" in stage.deps, name
-    p = parse_params(read_yaml(REPO / "params.yaml")).train_ra
-    assert ra_variant_view(p, "ra-plain") == {}
-    assert ra_variant_view(p, "ra-cr") == {"train_ra.beta": p.beta, "train_ra.epsilon": p.epsilon}
-    assert set(ra_variant_view(p, "ra-full")) == {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight",
-                                                  "train_ra.kl_direction"}
-    assert set(ra_variant_view(p, "ra-gan")) == {"train_ra.beta", "train_ra.epsilon", "train_ra.gan_weight"}
-    recorded = ra_variant_reads(p, "ra-plain")  # what its train.json records
-    assert "beta" not in recorded and "gan_weight" not in recorded and recorded["denominator"] == p.denominator
+        assert not stage.params & {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight", "train_ra.gan_weight",
+                                   "prior"}, name
+        assert not any(d.startswith("data/prior") for d in stage.deps), name
+        dataset, variant = re.search(r"@(nuscenes|robotcar)-(ra-[a-z]+)", name).groups()
+        assert f"data/checked/train_ra/{dataset}-{variant}" in stage.deps, name
+    params = parse_params(read_yaml(REPO / "params.yaml"))
+    p, prior = params.train_ra, params.prior
+    assert ra_variant_view(p, "ra-plain", prior) == {}
+    assert ra_variant_view(p, "ra-cr", prior) == {"train_ra.beta": p.beta, "train_ra.epsilon": p.epsilon}
+    assert set(ra_variant_view(p, "ra-full", prior)) == {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight",
+                                                         "train_ra.kl_direction", "prior.num_bins", "prior.min_depth",
+                                                         "prior.max_depth", "prior.softness"}
+    assert set(ra_variant_view(p, "ra-gan", prior)) == {"train_ra.beta", "train_ra.epsilon", "train_ra.gan_weight"}
+    recorded = ra_variant_reads(p, "ra-plain", prior)  # what its train.json records
+    assert recorded["train_ra.denominator"] == p.denominator
+    assert not any(k in recorded for k in ("train_ra.beta", "train_ra.gan_weight", "prior.num_bins"))
 
 
-def test_changing_beta_reruns_the_reweighting_variants_not_ra_plain_in_both_runners(tmp_path):
-    """Real runs of the cheap part (check_params and the views), then train_ra.beta changed: DVC finds
-    train_ra@nuscenes-ra-cr stale and ra-plain not (their other deps are stand-in files, committed to dvc.lock
-    as if trained); Snakemake plans the views of ra-cr, ra-full and ra-gan, so their trainings, not ra-plain's."""
+def _stand_ins(root: Path, paths: list[str]) -> None:
+    for path in paths:
+        (root / path).parent.mkdir(parents=True, exist_ok=True)
+        (root / path).write_text(f"stand-in for {path}\n")
+
+
+def test_a_key_or_dist_day_change_reruns_exactly_the_variants_that_read_it_in_both_runners(tmp_path):
+    """Real runs of the cheap part (check_params and the views) on stand-in priors, with the RA trainings'
+    other deps stand-in files committed to dvc.lock as if trained. train_ra.beta changed: DVC finds ra-cr and
+    ra-full stale, not ra-plain, and Snakemake plans the views of ra-cr, ra-full and ra-gan. prior.softness
+    changed, then Dist_day itself: only the KL variant's view changes, so only train_ra@nuscenes-ra-full is
+    stale."""
     root = copy_repo(tmp_path)
     env = {**os.environ, "DVC_NO_ANALYTICS": "1", "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     run = functools.partial(subprocess.run, cwd=root, env=env, capture_output=True, text=True, check=True)
-    run(["dvc", "repro", "train_ra_params"])
-    ra = ["train_ra@nuscenes-ra-plain", "train_ra@nuscenes-ra-cr"]
-    for path in ("data/index/nuscenes/x", "data/prior/nuscenes/x", "models/nuscenes/day/x", "models/nuscenes/sa-cv/x",
-                 "models/nuscenes/ra-plain/x", "models/nuscenes/ra-cr/x", "reports/plots/nuscenes/ra-plain.tsv",
-                 "reports/plots/nuscenes/ra-cr.tsv"):
-        (root / path).parent.mkdir(parents=True, exist_ok=True)
-        (root / path).write_text("stand-in\n")
+    ra = [f"train_ra@nuscenes-{v}" for v in ("ra-plain", "ra-cr", "ra-full")]
+    _stand_ins(root, [f for ds in ("nuscenes", "robotcar") for f in (f"data/index/{ds}/x", f"models/{ds}/day/x")]
+               + ["data/prior/nuscenes/dist_day.tsv", "data/prior/robotcar/dist_day.tsv", "models/nuscenes/sa-cv/x"]
+               + [f"models/nuscenes/{v}/x" for v in ("ra-plain", "ra-cr", "ra-full")]
+               + [f"reports/plots/nuscenes/{v}.tsv" for v in ("ra-plain", "ra-cr", "ra-full")])
+    run(["dvc", "repro", "check_params"])
+    run(["dvc", "repro", "--single-item", "train_ra_params"])  # on the stand-in priors, not the real chain
     run(["dvc", "commit", "--force", *ra])
-    views = {p.name: p.read_bytes() for p in (root / "data/checked/train_ra").glob("*.json")}
-    targets = [f"data/checked/train_ra/{v}.json" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")]
-    run(["snakemake", "--cores", "1", "--forceall", *targets])  # so Snakemake records the params it ran with
-    params_tool.main(["use", "--params", str(root / "params.yaml"), "--set", "train_ra.beta=2.5"])
-    dry = run(["snakemake", "--cores", "1", "-n", *targets])
-    planned = dag._dry_run_jobs(dry.stdout + "\n" + dry.stderr)
-    assert sorted(o for job in planned for o in job["output"]) == targets[1:]
-    run(["dvc", "repro", "train_ra_params"])
-    changed = sorted(n for n, old in views.items() if (root / "data/checked/train_ra" / n).read_bytes() != old)
-    assert changed == ["ra-cr.json", "ra-full.json", "ra-gan.json"]
-    assert set(json.loads(run(["dvc", "status", "--json", *ra]).stdout)) == {"train_ra@nuscenes-ra-cr"}
+    folder = root / "data/checked/train_ra"
+
+    def changed_since(old: dict[str, bytes]) -> list[str]:
+        now = {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+        return sorted(n for n, b in now.items() if old.get(n) != b)
+
+    views = [f"data/checked/train_ra/nuscenes-{v}" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")]
+    only_views = ["snakemake", "--cores", "1", "--allowed-rules", "train_ra_params"]  # the rest is stand-ins
+    run([*only_views, "--force", *views])  # so Snakemake records the params it ran with
+    assert (folder / "nuscenes-ra-full/dist_day.tsv").is_file() and not (folder / "nuscenes-ra-cr/dist_day.tsv").exists()
+    edits = {"train_ra.beta=2.5": [f"{ds}-{v}/params.json" for ds in ("nuscenes", "robotcar")
+                                   for v in ("ra-cr", "ra-full", "ra-gan")],
+             "prior.softness=0.1": ["nuscenes-ra-full/params.json", "robotcar-ra-full/params.json"],
+             "Dist_day": ["nuscenes-ra-full/dist_day.tsv"]}
+    for edit, expected in edits.items():
+        before = {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+        if edit == "Dist_day":
+            (root / "data/prior/nuscenes/dist_day.tsv").write_text("another Dist_day\n")
+        else:
+            params_tool.main(["use", "--params", str(root / "params.yaml"), "--set", edit])
+        if edit == "train_ra.beta=2.5":
+            dry = run([*only_views, "-n", *views])
+            planned = dag._dry_run_jobs(dry.stdout + "\n" + dry.stderr)
+            assert sorted(o for job in planned for o in job["output"]) == views[1:]
+        run(["dvc", "repro", "--single-item", "train_ra_params"])
+        assert changed_since(before) == expected, edit
+        stale = set(json.loads(run(["dvc", "status", "--json", *ra]).stdout))
+        assert stale == ({"train_ra@nuscenes-ra-cr", "train_ra@nuscenes-ra-full"} if "beta" in edit
+                         else {"train_ra@nuscenes-ra-full"}), edit
+        run(["dvc", "commit", "--force", *ra])

@@ -126,7 +126,7 @@ def test_one_param_change_reruns_exactly_its_readers(runs):
     # train_ra.beta is read by the reweighting RA variants (through their params view) and by the consistency-map
     # figure (C uses beta), nothing else. check_params tracks the whole file and reruns, but writes the same
     # content: nothing downstream reruns for it; so do the views under DVC (ra-plain's stays the same).
-    views = {f"train_ra_params@{v}" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")}
+    views = {f"train_ra_params@nuscenes-{v}" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")}
     assert stale_dvc_stages(dvc_root) == {"check_params", "figures@nuscenes"} | views
     assert stale_snakemake_rules(smk_root) == {"train_ra_params": 1, "train_ra": 1, "evaluate": 2, "figures": 1,
                                                "tables": 1}

@@ -438,29 +438,40 @@ class TrainRAParams:
 
 # The train_ra keys that only some RA variants read, by the switch of RAVariant that makes them read (prior:
 # its value); a variant reads every other key of the section. DVC cannot template a per-variant params list,
-# so stage train_ra_params writes each variant's values of these (`ra_variant_view`) to a file its training
-# stages depend on: a change of one reruns exactly the variants that read it, in both runners.
+# so stage train_ra_params writes each run's values of these (`ra_variant_view`) into a folder its training
+# stages depend on: a change of one reruns exactly the variants that read it, in both runners. The KL prior
+# also reads the whole `prior` section and the prior stage's Dist_day table (copied into that folder).
 RA_SWITCHED_KEYS: dict[str, tuple[str, ...]] = {"reweight": ("beta", "epsilon"), "kl": ("kl_weight", "kl_direction"),
                                                 "gan": ("gan_weight",)}
 
 
-def ra_variant_view(p: TrainRAParams, name: str) -> dict[str, Any]:
-    """`{"train_ra.<key>": value}` of the RA_SWITCHED_KEYS that RA variant `name` reads (ra-plain: none)."""
+def reads_prior(variant: RAVariant) -> bool:
+    """Whether an RA variant reads Dist_day and the `prior` section (the KL structure prior)."""
+    return variant.prior == "kl"
+
+
+def ra_variant_view(p: TrainRAParams, name: str, prior: PriorParams) -> dict[str, Any]:
+    """`{"<section>.<key>": value}` that RA variant `name` reads beyond the keys every variant reads: its
+    RA_SWITCHED_KEYS and, for the KL prior, the `prior` section (ra-plain: none)."""
     if name not in p.variants:
         raise ParamsError(f"RA variant {name!r} is not a key of 'train_ra.variants'; choose one of "
                           f"{sorted(p.variants)}.")
     variant = p.variants[name]
     switches = (["reweight"] if variant.reweight else []) + ([variant.prior] if variant.prior != "none" else [])
-    return {f"train_ra.{key}": getattr(p, key) for s in switches for key in RA_SWITCHED_KEYS[s]}
+    view = {f"train_ra.{key}": getattr(p, key) for s in switches for key in RA_SWITCHED_KEYS[s]}
+    if reads_prior(variant):
+        view.update({f"prior.{k}": v for k, v in dataclasses.asdict(prior).items()})
+    return view
 
 
-def ra_variant_reads(p: TrainRAParams, name: str) -> dict[str, Any]:
-    """The train_ra values a run of variant `name` reads (its train.json records these, no others, so its
-    outputs depend on no key its stage does not track): the shared keys, the variant's view, not `variants`."""
+def ra_variant_reads(p: TrainRAParams, name: str, prior: PriorParams) -> dict[str, Any]:
+    """The train_ra (and prior) values a run of variant `name` reads (its train.json records these, no
+    others, so its outputs depend on no key its stage does not track): the shared keys and the variant's view,
+    not `variants`."""
     switched = {key for keys in RA_SWITCHED_KEYS.values() for key in keys}
-    view = ra_variant_view(p, name)
-    return {k: v for k, v in dataclasses.asdict(p).items()
-            if k != "variants" and (k not in switched or f"train_ra.{k}" in view)}
+    view = ra_variant_view(p, name, prior)
+    shared = {f"train_ra.{k}": v for k, v in dataclasses.asdict(p).items() if k != "variants" and k not in switched}
+    return {**shared, **view}
 
 
 @section

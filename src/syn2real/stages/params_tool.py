@@ -2,7 +2,8 @@
 
     syn2real params check                       # validate every section and the files it names; exit 1 if bad
     syn2real params schema                      # write workflow/schemas/params.schema.json (Snakemake validate())
-    syn2real params view --variant ra-cr --out data/checked/train_ra/ra-cr.json   # the keys only ra-cr reads
+    syn2real params view --variant ra-full --prior data/prior/nuscenes/dist_day.tsv \
+        --out data/checked/train_ra/nuscenes-ra-full    # what only ra-full reads: keys (+ Dist_day for KL)
     syn2real params use params/tiny.yaml        # merge a profile over the current params.yaml
     syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes
 
@@ -19,8 +20,12 @@ from typing import Any
 import yaml
 
 from syn2real.config import (default_params_path, SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
-                              parse_params, ra_variant_view, read_yaml, validate_all)
-from syn2real.io import write_json, write_text
+                              parse_params, ra_variant_view, reads_prior, read_yaml, validate_all)
+from syn2real.errors import DataError
+from syn2real.io import atomic_path, write_json, write_text
+
+VIEW_PARAMS = "params.json"  # in a view folder: the values only its variant reads
+VIEW_PRIOR = "dist_day.tsv"  # in a KL variant's view folder: the prior stage's Dist_day table
 
 
 def parse_assignment(text: str) -> dict[str, Any]:
@@ -37,6 +42,22 @@ def parse_assignment(text: str) -> dict[str, Any]:
     for part in reversed(key.strip().split(".")):
         value = {part: value}
     return value
+
+
+def write_view(out: Path, params: Any, variant: str, prior_table: Path | None) -> None:
+    """Stage train_ra_params: folder `out` with what only RA `variant` reads, as one dependency of its
+    trainings: params.json (`config.ra_variant_view`) and, for the KL prior, a copy of Dist_day."""
+    view = ra_variant_view(params.train_ra, variant, params.prior)
+    kl = reads_prior(params.train_ra.variants[variant])
+    if kl:
+        if prior_table is None or not Path(prior_table).is_file():
+            raise DataError(f"RA variant {variant!r} has the KL prior, which reads Dist_day, but the prior table "
+                            f"{str(prior_table)!r} does not exist; run `dvc repro prior` (or `syn2real prior`) "
+                            f"and pass its dist_day.tsv as --prior.")
+    with atomic_path(out, directory=True) as tmp:
+        write_json(tmp / VIEW_PARAMS, view)
+        if kl:
+            (tmp / VIEW_PRIOR).write_bytes(Path(prior_table).read_bytes())
 
 
 def merged_params(base: dict, profiles: list[dict], assignments: list[str]) -> dict:
@@ -56,6 +77,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--params", type=Path, default=Path(default_params_path()))
     parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema / view: where to write it")
     parser.add_argument("--variant", help="view: the RA variant (a key of train_ra.variants)")
+    parser.add_argument("--prior", type=Path, help="view: data/prior/<ds>/dist_day.tsv (copied for a KL variant)")
     parser.add_argument("--stamp", type=Path, default=None,
                         help="check: also write this file, whose content is the same whenever the params are "
                              "valid (stage check_params: every stage depends on it, so it runs first)")
@@ -65,8 +87,8 @@ def main(argv: list[str]) -> int:
         print(f"{args.out}: JSON schema of params written.")
         return 0
     base = read_yaml(args.params)
-    if args.action == "view":  # stage train_ra_params: the values only this variant reads, as a file to depend on
-        write_json(args.out, ra_variant_view(parse_params(base).train_ra, args.variant))
+    if args.action == "view":
+        write_view(args.out, parse_params(base), args.variant, args.prior)
         return 0
     if args.action == "check":
         missing = missing_files(parse_params(base))
