@@ -443,6 +443,8 @@ class TrainRAParams:
 # also reads the whole `prior` section and the prior stage's Dist_day table (copied into that folder).
 RA_SWITCHED_KEYS: dict[str, tuple[str, ...]] = {"reweight": ("beta", "epsilon"), "kl": ("kl_weight", "kl_direction"),
                                                 "gan": ("gan_weight",)}
+VIEW_PARAMS = "params.json"  # in a view folder: `ra_variant_view` of its variant
+VIEW_PRIOR = "dist_day.tsv"  # in a KL variant's view folder: the prior stage's Dist_day table
 
 
 def reads_prior(variant: RAVariant) -> bool:

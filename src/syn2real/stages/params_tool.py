@@ -20,12 +20,10 @@ from typing import Any
 import yaml
 
 from syn2real.config import (default_params_path, SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
-                              parse_params, ra_variant_view, reads_prior, read_yaml, validate_all)
+                              parse_params, ra_variant_view, reads_prior, read_yaml, validate_all, VIEW_PARAMS,
+                              VIEW_PRIOR)
 from syn2real.errors import DataError
 from syn2real.io import atomic_path, write_json, write_text
-
-VIEW_PARAMS = "params.json"  # in a view folder: the values only its variant reads
-VIEW_PRIOR = "dist_day.tsv"  # in a KL variant's view folder: the prior stage's Dist_day table
 
 
 def parse_assignment(text: str) -> dict[str, Any]:
@@ -49,11 +47,10 @@ def write_view(out: Path, params: Any, variant: str, prior_table: Path | None) -
     trainings: params.json (`config.ra_variant_view`) and, for the KL prior, a copy of Dist_day."""
     view = ra_variant_view(params.train_ra, variant, params.prior)
     kl = reads_prior(params.train_ra.variants[variant])
-    if kl:
-        if prior_table is None or not Path(prior_table).is_file():
-            raise DataError(f"RA variant {variant!r} has the KL prior, which reads Dist_day, but the prior table "
-                            f"{str(prior_table)!r} does not exist; run `dvc repro prior` (or `syn2real prior`) "
-                            f"and pass its dist_day.tsv as --prior.")
+    if kl and (prior_table is None or not Path(prior_table).is_file()):
+        raise DataError(f"RA variant {variant!r} has the KL prior, which reads Dist_day, but the prior table "
+                        f"{str(prior_table)!r} does not exist; run `dvc repro prior` (or `syn2real prior`) "
+                        f"and pass its dist_day.tsv as --prior.")
     with atomic_path(out, directory=True) as tmp:
         write_json(tmp / VIEW_PARAMS, view)
         if kl:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import torch
 
-from syn2real.config import ParamsError, ra_variant_reads, reads_prior
+from syn2real.config import VIEW_PRIOR, ParamsError, ra_variant_reads, reads_prior
 from syn2real.data.dataset import DepthDataset
 from syn2real.data.frames import load_index
 from syn2real.losses.dist_day import read_prior
@@ -32,7 +32,7 @@ def main(argv: list[str]) -> int:
     variant = p.variants[args.variant]
     table, root = load_index(args.index, "train")
     dataset = DepthDataset.from_params(table, root, data, train=True, seed=params["train"].seed)
-    dist_day = torch.tensor(read_prior(args.view / "dist_day.tsv", params["prior"]), dtype=torch.float32) \
+    dist_day = torch.tensor(read_prior(args.view / VIEW_PRIOR, params["prior"]), dtype=torch.float32) \
         if reads_prior(variant) else None
     objective = RAObjective(setup.load_student(args.sa, params, device), setup.load_frozen(args.sa, params, device),
                             setup.load_frozen(args.day, params, device), p, variant, prior=params["prior"],
