@@ -176,9 +176,11 @@ def test_a_key_or_dist_day_change_reruns_exactly_the_variants_that_read_it_in_bo
     run(["dvc", "commit", "--force", *ra])
     folder = root / "data/checked/train_ra"
 
+    def snapshot() -> dict[str, bytes]:
+        return {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
     def changed_since(old: dict[str, bytes]) -> list[str]:
-        now = {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
-        return sorted(n for n, b in now.items() if old.get(n) != b)
+        return sorted(n for n, b in snapshot().items() if old.get(n) != b)
 
     views = [f"data/checked/train_ra/nuscenes-{v}" for v in ("ra-plain", "ra-cr", "ra-full", "ra-gan")]
     only_views = ["snakemake", "--cores", "1", "--allowed-rules", "train_ra_params"]  # the rest is stand-ins
@@ -189,7 +191,7 @@ def test_a_key_or_dist_day_change_reruns_exactly_the_variants_that_read_it_in_bo
              "prior.softness=0.1": ["nuscenes-ra-full/params.json", "robotcar-ra-full/params.json"],
              "Dist_day": ["nuscenes-ra-full/dist_day.tsv"]}
     for edit, expected in edits.items():
-        before = {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+        before = snapshot()
         if edit == "Dist_day":
             (root / "data/prior/nuscenes/dist_day.tsv").write_text("another Dist_day\n")
         else:
