@@ -20,7 +20,7 @@ STAGES = dag.resolve(DVC, PARAMS)
 PATTERNS = dag.kind_outputs(DVC, PARAMS)
 
 # Cluster resources per stage kind (profiles map them to partitions); training takes one GPU.
-RESOURCES = {kind: {"gpu": 1} for kind in ("train_day", "train_sa", "train_sa_seed", "train_ra", "train_ra_seed")}
+RESOURCES = {kind: {"gpu": 1} for kind in ("train_day", "train_sa", "train_ra")}
 # Outputs shown in `snakemake --report`: pattern -> (caption, category).
 REPORT = {
     "reports/tables": ("tables.rst", "Tables"),
@@ -57,7 +57,8 @@ def constraints(kind):
         item = s.item if isinstance(s.item, dict) else {"item": s.item}
         for n in names:
             values[n].add(str(s.name.split("@", 1)[1]) if n == "key" else str(item[n]))
-    return {n: "|".join(map(re.escape, sorted(v, key=len, reverse=True))) for n, v in values.items()}
+    # a group, so a wildcard whose only value is "" (a plain run's seed tag) matches the empty string
+    return {n: "(?:" + "|".join(map(re.escape, sorted(v, key=len, reverse=True))) + ")" for n, v in values.items()}
 
 
 def tracked(find):
@@ -90,7 +91,7 @@ def missing_inputs(find):
 
 for kind, patterns in PATTERNS.items():
     if not any(s.kind == kind for s in STAGES.values()):
-        continue  # e.g. the seed replicates with `dag.replicates.seeds: []`
+        continue  # e.g. no RA run in the dag tables
     find = instance_finder(kind)
     wildcards = list(dict.fromkeys(re.findall(r"{(\w+)}", patterns[0])))  # in path order
     rule:

@@ -1,14 +1,15 @@
 # The syn2real DAG: the one description of every stage, read by `dvc repro` and by the Snakefile (which makes
 # one rule per stage kind from it through src/syn2real/dag.py). Run lists come from the `dag:` section of
 # params.yaml; commands and artifacts are described in docs/contracts.md. Adding a stage: its module under
-# src/syn2real/stages/ (plus its line in cli.py's COMMANDS), its params section, and its entry here.
+# src/syn2real/stages/ (the CLI finds it by its docstring), its params section, and its entry here.
 #
 # Every stage depends on check_params, which validates params.yaml before any runner deletes an output and
 # writes a constant file (so a valid change reruns only the readers of the changed keys). The stages after
 # `split` read raw frames only through the index, whose meta.json carries the digest of every raw file, so
 # data/index/<ds> stands for data/raw/<ds> as their dependency (a no-op `dvc repro` then hash-checks far fewer
-# files). Seed replicates (dag.replicates) reuse the training and evaluation bodies below (YAML anchors) with
-# `--seed <s>` and `-s<s>` names; they share the one day model and prior. What only some RA variants read
+# files). Each stage is defined once: a seed replicate is one more entry of the dag run tables (seed and tag
+# "-s<seed>", written by `syn2real params seeds`), so adding a seed adds stages and changes none; replicates
+# share the one day model and prior. What only some RA variants read
 # (train_ra keys; the prior section and Dist_day for the KL prior) reaches their trainings through
 # data/checked/train_ra/<ds>-<variant>/ (stage train_ra_params), as DVC cannot template per-variant deps.
 
@@ -75,30 +76,19 @@ stages:
 
   train_sa:
     foreach: "${dag.sa_runs}"
-    do: &train_sa
+    do:
       cmd: >-
         syn2real train_sa --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
-        --paired data/paired/${item.dataset} --day models/${item.dataset}/day --out models/${item.dataset}/${item.variant}
-        --plots reports/plots/${item.dataset}/${item.variant}.tsv
-      deps: &train_sa_deps [data/checked/params.txt, "data/index/${item.dataset}", "data/paired/${item.dataset}",
-                            "models/${item.dataset}/day", src/syn2real/models, src/syn2real/losses, src/syn2real/train,
-                            src/syn2real/data, src/syn2real/geometry.py, src/syn2real/stages/train_sa.py]
+        --paired data/paired/${item.dataset} --day models/${item.dataset}/day
+        --out models/${item.dataset}/${item.variant}${item.tag} --plots reports/plots/${item.dataset}/${item.variant}${item.tag}.tsv
+        --seed-tag=${item.tag}
+      deps: [data/checked/params.txt, "data/index/${item.dataset}", "data/paired/${item.dataset}",
+             "models/${item.dataset}/day", src/syn2real/models, src/syn2real/losses, src/syn2real/train,
+             src/syn2real/data, src/syn2real/geometry.py, src/syn2real/stages/train_sa.py]
       params: [model, train, data, train_sa.epochs, train_sa.mix, train_sa.cv_edge_mask, train_sa.static_camera_p,
                train_sa.zero_pose_p, train_sa.convergence, "train_sa.variants.${item.variant}"]
-      outs: ["models/${item.dataset}/${item.variant}", "reports/plots/${item.dataset}/${item.variant}.tsv": {cache: false}]
-
-  # DVC expands an entry from one params value (foreach) or a Cartesian product of lists (matrix), with no
-  # union, filter or nested lookup: the replicates (a product) and the plain runs (a list) need two entries.
-  train_sa_seed:
-    matrix: {dataset: "${dag.replicates.datasets}", variant: "${dag.replicates.sa_variants}",
-             seed: "${dag.replicates.seeds}"}
-    <<: *train_sa
-    cmd: >-
-      syn2real train_sa --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
-      --paired data/paired/${item.dataset} --day models/${item.dataset}/day --out models/${item.dataset}/${item.variant}-s${item.seed}
-      --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
-    outs: ["models/${item.dataset}/${item.variant}-s${item.seed}",
-           "reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv": {cache: false}]
+      outs: ["models/${item.dataset}/${item.variant}${item.tag}",
+             "reports/plots/${item.dataset}/${item.variant}${item.tag}.tsv": {cache: false}]
 
   train_ra_params:  # what only some RA variants read (config.ra_variant_view), one folder per dataset x variant
     matrix: {dataset: "${dag.train_datasets}", variant: "${train_ra.variants}"}
@@ -113,36 +103,21 @@ stages:
 
   train_ra:
     foreach: "${dag.ra_runs}"
-    do: &train_ra
+    do:
       cmd: >-
         syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
-        --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}
-        --view data/checked/train_ra/${item.dataset}-${item.variant} --out models/${item.dataset}/${item.variant}
-        --plots reports/plots/${item.dataset}/${item.variant}.tsv
+        --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}${item.tag}
+        --view data/checked/train_ra/${item.dataset}-${item.variant} --out models/${item.dataset}/${item.variant}${item.tag}
+        --plots reports/plots/${item.dataset}/${item.variant}${item.tag}.tsv --seed-tag=${item.tag}
       deps: [data/checked/params.txt, "data/checked/train_ra/${item.dataset}-${item.variant}",
-             "data/index/${item.dataset}", "models/${item.dataset}/day", "models/${item.dataset}/${train_ra.init_from}",
-             src/syn2real/models, src/syn2real/losses, src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py,
-             src/syn2real/stages/train_ra.py]
+             "data/index/${item.dataset}", "models/${item.dataset}/day",
+             "models/${item.dataset}/${train_ra.init_from}${item.tag}", src/syn2real/models, src/syn2real/losses,
+             src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py, src/syn2real/stages/train_ra.py]
       params: [model, train, data, train_ra.epochs, train_ra.init_from, train_ra.denominator, train_ra.cd_weight,
                train_ra.cv_weight, train_ra.pose_weight, train_ra.static_camera_p, train_ra.zero_pose_p,
                train_ra.batch_norm, train_ra.convergence, "train_ra.variants.${item.variant}", train_sa.cv_edge_mask]
-      outs: ["models/${item.dataset}/${item.variant}", "reports/plots/${item.dataset}/${item.variant}.tsv": {cache: false}]
-
-  train_ra_seed:
-    matrix: {dataset: "${dag.replicates.datasets}", variant: "${dag.replicates.ra_variants}",
-             seed: "${dag.replicates.seeds}"}
-    <<: *train_ra
-    cmd: >-
-      syn2real train_ra --variant ${item.variant} --dataset ${item.dataset} --index data/index/${item.dataset}
-      --day models/${item.dataset}/day --sa models/${item.dataset}/${train_ra.init_from}-s${item.seed}
-      --view data/checked/train_ra/${item.dataset}-${item.variant} --out models/${item.dataset}/${item.variant}-s${item.seed}
-      --plots reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv --seed ${item.seed}
-    deps: [data/checked/params.txt, "data/checked/train_ra/${item.dataset}-${item.variant}", "data/index/${item.dataset}",
-           "models/${item.dataset}/day", "models/${item.dataset}/${train_ra.init_from}-s${item.seed}", src/syn2real/models,
-           src/syn2real/losses, src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py,
-           src/syn2real/stages/train_ra.py]
-    outs: ["models/${item.dataset}/${item.variant}-s${item.seed}",
-           "reports/plots/${item.dataset}/${item.variant}-s${item.seed}.tsv": {cache: false}]
+      outs: ["models/${item.dataset}/${item.variant}${item.tag}",
+             "reports/plots/${item.dataset}/${item.variant}${item.tag}.tsv": {cache: false}]
 
   figures:
     foreach: "${dag.train_datasets}"
@@ -162,34 +137,18 @@ stages:
 
   evaluate:
     foreach: "${dag.evals}"
-    do: &evaluate
+    do:
       cmd: >-
-        syn2real evaluate --test ${item.test} --split ${item.split} --weights models/${item.models}/${item.run}
-        --frames ${item.frames} --out reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.json
-      deps: [data/checked/params.txt, "data/index/${item.test}", "models/${item.models}/${item.run}",
+        syn2real evaluate --test ${item.test} --split ${item.split} --weights models/${item.models}/${item.run}${item.tag}
+        --frames ${item.frames} --out reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}${item.tag}.json
+      deps: [data/checked/params.txt, "data/index/${item.test}", "models/${item.models}/${item.run}${item.tag}",
              src/syn2real/evaluation, src/syn2real/stages/evaluate.py]
       params: [evaluate.min_depth, "evaluate.caps.${item.test}", evaluate.clamp_max, "evaluate.protocols.${item.test}",
                evaluate.batch_size, evaluate.precision, evaluate.channels_last,
                evaluate.figure_samples, data.height, data.width]
-      outs: ["reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.json": {cache: false},
-             "reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.tsv",
-             "reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}.samples.npz"]
-
-  evaluate_seed:
-    matrix: {test: "${dag.replicates.datasets}", run: "${dag.replicates.runs}", frames: "${dag.replicates.frames}",
-             seed: "${dag.replicates.seeds}"}
-    <<: *evaluate
-    params: [evaluate.min_depth, "evaluate.caps.${item.test}", evaluate.clamp_max, "evaluate.protocols.${item.test}",
-             evaluate.batch_size, evaluate.precision, evaluate.channels_last, evaluate.figure_samples, data.height,
-             data.width, "dag.baselines.${item.test}"]
-    cmd: >-
-      syn2real evaluate --test ${item.test} --split default --weights models/${item.test}/${item.run}-s${item.seed}
-      --frames ${item.frames} --out reports/metrics/${item.test}/${item.test}-${item.run}-${item.frames}-s${item.seed}.json
-    deps: [data/checked/params.txt, "data/index/${item.test}", "models/${item.test}/${item.run}-s${item.seed}",
-           src/syn2real/evaluation, src/syn2real/stages/evaluate.py]
-    outs: ["reports/metrics/${item.test}/${item.test}-${item.run}-${item.frames}-s${item.seed}.json": {cache: false},
-           "reports/metrics/${item.test}/${item.test}-${item.run}-${item.frames}-s${item.seed}.tsv",
-           "reports/metrics/${item.test}/${item.test}-${item.run}-${item.frames}-s${item.seed}.samples.npz"]
+      outs: ["reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}${item.tag}.json": {cache: false},
+             "reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}${item.tag}.tsv",
+             "reports/metrics/${item.test}/${item.models}-${item.run}-${item.frames}${item.tag}.samples.npz"]
 
   baselines:
     foreach: "${dag.baselines}"

@@ -12,61 +12,71 @@ dag:
   train_datasets: [nuscenes, robotcar]
   # Every dataset the pipeline reads (train_datasets plus test-only ones).
   datasets: [nuscenes, robotcar, drivingstereo]
-  # Synthetic-adaptation variants trained per dataset (keys of train_sa.variants).
+  # Synthetic-adaptation trainings: <dataset>-<variant><tag> -> variant (a key of train_sa.variants) and seed
+  # tag. tag "": the plain-named run of train.seed, models/<ds>/<variant>; tag "-s<seed>": the replicate of
+  # that seed, models/<ds>/<variant>-s<seed>. Replicates retrain SA -> RA from the one day model and prior; the tables print
+  # mean +- sample std over a run's seeds and claims.md bootstraps over them. `syn2real params seeds 2 3` writes
+  # (or `syn2real params seeds` drops) the replicate entries of these tables and of evals; adding a seed adds
+  # stages and reruns nothing that already ran. One replicate seed is what the 90-min budget of the default
+  # DAG affords here (~17 min per seed).
   sa_runs:
-    nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld}
-    nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat}
-    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}
-    robotcar-sa-ld: {dataset: robotcar, variant: sa-ld}
-    robotcar-sa-cv: {dataset: robotcar, variant: sa-cv}
-  # Real-adaptation variants trained per dataset (keys of train_ra.variants); all start from train_ra.init_from.
+    nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld, tag: ""}
+    nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat, tag: ""}
+    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv, tag: ""}
+    robotcar-sa-ld: {dataset: robotcar, variant: sa-ld, tag: ""}
+    robotcar-sa-cv: {dataset: robotcar, variant: sa-cv, tag: ""}
+    nuscenes-sa-ld-s2: {dataset: nuscenes, variant: sa-ld, tag: -s2}
+    nuscenes-sa-feat-s2: {dataset: nuscenes, variant: sa-feat, tag: -s2}
+    nuscenes-sa-cv-s2: {dataset: nuscenes, variant: sa-cv, tag: -s2}
+  # Real-adaptation trainings (keys of train_ra.variants), as sa_runs; each starts from the SA run
+  # <dataset>-<train_ra.init_from><tag> (its own seed's).
   ra_runs:
-    nuscenes-ra-plain: {dataset: nuscenes, variant: ra-plain}
-    nuscenes-ra-cr: {dataset: nuscenes, variant: ra-cr}
-    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
-    nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan}
-    robotcar-ra-full: {dataset: robotcar, variant: ra-full}
+    nuscenes-ra-plain: {dataset: nuscenes, variant: ra-plain, tag: ""}
+    nuscenes-ra-cr: {dataset: nuscenes, variant: ra-cr, tag: ""}
+    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full, tag: ""}
+    nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan, tag: ""}
+    robotcar-ra-full: {dataset: robotcar, variant: ra-full, tag: ""}
+    nuscenes-ra-plain-s2: {dataset: nuscenes, variant: ra-plain, tag: -s2}
+    nuscenes-ra-cr-s2: {dataset: nuscenes, variant: ra-cr, tag: -s2}
+    nuscenes-ra-full-s2: {dataset: nuscenes, variant: ra-full, tag: -s2}
   # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
-  # train split's median GT, and the untrained network, so "it learned" is a measured statement) and the seed
-  # replicates are evaluated on it.
+  # train split's median GT, and the untrained network, so "it learned" is a measured statement) are evaluated
+  # on it.
   baselines: {nuscenes: test, robotcar: test}
-  # Seed replicates: every seed listed here retrains the adaptation chain SA -> RA for the lists below from
-  # the one day model and prior, under models/<ds>/<run>-s<seed>, and evaluates it (stages *_seed); the
-  # tables print mean +- sample std over train.seed (the plain-named runs) and these seeds, and claims.md
-  # bootstraps over them. Empty: one seed and no replicate stage at all, so adding seeds later reruns
-  # nothing that already ran.
-  replicates:
-    seeds: [2]                 # extra training seeds (distinct from train.seed); one is what the 90-min budget
-                               # of the default DAG affords here (~17 min per seed), add more with -S
-    datasets: [nuscenes]       # datasets whose chain is replicated (each needs its split in dag.baselines)
-    sa_variants: [sa-ld, sa-feat, sa-cv]     # must include train_ra.init_from when ra_variants is not empty
-    ra_variants: [ra-plain, ra-cr, ra-full]  # the Table 4 rows
-    runs: [sa-ld, sa-feat, sa-cv, ra-plain, ra-cr, ra-full]  # evaluated per seed (the day model is shared)
-    frames: [multi]            # evaluation modes per seed: single | multi | mono
-  # Evaluations: <test>-<models>-<run>-<frames>; frames = single (both inputs the same frame) | multi (-1, 0)
-  # | mono (the mono teacher network). Every table number is on a test split (scenes disjoint from train and
+  # Evaluations: <test>-<models>-<run>-<frames><tag>; frames = single (both inputs the same frame) | multi
+  # (-1, 0) | mono (the mono teacher network); tag: the evaluated run's seed tag ("" for the day model). Every table number is on a test split (scenes disjoint from train and
   # val; val is for choices only). Test sets: nuscenes, robotcar, drivingstereo (zero-shot).
   evals:
-    nuscenes-nuscenes-day-mono: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono}
-    nuscenes-nuscenes-day-single: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single}
-    nuscenes-nuscenes-day-multi: {test: nuscenes, split: test, models: nuscenes, run: day, frames: multi}
-    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi}
-    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi}
-    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi}
-    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-plain, frames: multi}
-    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi}
-    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single}
-    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi}
-    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi}
-    robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono}
-    robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single}
-    robotcar-robotcar-sa-ld-single: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single}
-    robotcar-robotcar-sa-cv-single: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single}
-    robotcar-robotcar-ra-full-single: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single}
-    drivingstereo-nuscenes-day-single: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single}
-    drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single}
-    drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single}
-    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single}
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: ""}
+    nuscenes-nuscenes-day-single: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single, tag: ""}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: test, models: nuscenes, run: day, frames: multi, tag: ""}
+    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: ""}
+    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: ""}
+    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-plain, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: ""}
+    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: ""}
+    robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono, tag: ""}
+    robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single, tag: ""}
+    robotcar-robotcar-sa-ld-single: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: ""}
+    robotcar-robotcar-sa-cv-single: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: ""}
+    robotcar-robotcar-ra-full-single: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: ""}
+    drivingstereo-nuscenes-day-single: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single, tag: ""}
+    drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: ""}
+    drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: ""}
+    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: ""}
+    nuscenes-nuscenes-sa-ld-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: -s2}
+    nuscenes-nuscenes-sa-feat-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: -s2}
+    nuscenes-nuscenes-sa-cv-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: -s2}
+    nuscenes-nuscenes-ra-plain-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-plain, frames: multi, tag: -s2}
+    nuscenes-nuscenes-ra-cr-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi, tag: -s2}
+    nuscenes-nuscenes-ra-full-single-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s2}
+    nuscenes-nuscenes-ra-full-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s2}
+    drivingstereo-nuscenes-sa-ld-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s2}
+    drivingstereo-nuscenes-sa-cv-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s2}
+    drivingstereo-nuscenes-ra-full-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s2}
 
 # Stage `generate`: the embedded procedural driving world (ignored when data.source is `real`).
 world:

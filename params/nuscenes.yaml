@@ -1,5 +1,7 @@
 # Paper-scale nuScenes profile (CVPR 2025 paper, Sec. 4.1; md4all data protocol). Override file, merged over
 # params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+# No seed replicates at paper scale (each doubles the adaptation's GPU time); after `params use`, add them
+# with `syn2real params seeds 2 --runs <plain run names>`.
 #   syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes \
 #       --set data.roots.drivingstereo=/data/drivingstereo
 # Folder layouts and what to download: docs/datasets.md.
@@ -8,36 +10,36 @@ dag:
   datasets: [nuscenes, drivingstereo]         # nuScenes (train + val) and DrivingStereo (zero-shot test)
   baselines: {nuscenes: val}                  # constant and untrained reference predictors on nuScenes val
   sa_runs:                                    # the paper's nuScenes SA variants (Table 4 ablation)
-    nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld}
-    nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat}
-    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}
+    nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld, tag: ""}
+    nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat, tag: ""}
+    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv, tag: ""}
   ra_runs:                                    # the paper's nuScenes RA variants
-    nuscenes-ra-plain: {dataset: nuscenes, variant: ra-plain}
-    nuscenes-ra-cr: {dataset: nuscenes, variant: ra-cr}
-    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
-    nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan}
+    nuscenes-ra-plain: {dataset: nuscenes, variant: ra-plain, tag: ""}
+    nuscenes-ra-cr: {dataset: nuscenes, variant: ra-cr, tag: ""}
+    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full, tag: ""}
+    nuscenes-ra-gan: {dataset: nuscenes, variant: ra-gan, tag: ""}
   evals:                                      # Table 1 (nuScenes val) and Table 3 (DrivingStereo zero-shot)
-    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
-    nuscenes-nuscenes-day-single: {test: nuscenes, split: val, models: nuscenes, run: day, frames: single}
-    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
-    nuscenes-nuscenes-sa-ld-single: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: single}
-    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: multi}
-    nuscenes-nuscenes-sa-feat-single: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: single}
-    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: multi}
-    nuscenes-nuscenes-sa-cv-single: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: single}
-    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: multi}
-    nuscenes-nuscenes-ra-plain-single: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: single}
-    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: multi}
-    nuscenes-nuscenes-ra-cr-single: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: single}
-    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: multi}
-    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
-    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: multi}
-    nuscenes-nuscenes-ra-gan-single: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: single}
-    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: multi}
-    drivingstereo-nuscenes-day-single: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single}
-    drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single}
-    drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single}
-    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single}
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono, tag: ""}
+    nuscenes-nuscenes-day-single: {test: nuscenes, split: val, models: nuscenes, run: day, frames: single, tag: ""}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi, tag: ""}
+    nuscenes-nuscenes-sa-ld-single: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: single, tag: ""}
+    nuscenes-nuscenes-sa-ld-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-ld, frames: multi, tag: ""}
+    nuscenes-nuscenes-sa-feat-single: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: single, tag: ""}
+    nuscenes-nuscenes-sa-feat-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-feat, frames: multi, tag: ""}
+    nuscenes-nuscenes-sa-cv-single: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: single, tag: ""}
+    nuscenes-nuscenes-sa-cv-multi: {test: nuscenes, split: val, models: nuscenes, run: sa-cv, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-plain-single: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: single, tag: ""}
+    nuscenes-nuscenes-ra-plain-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-plain, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-cr-single: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: single, tag: ""}
+    nuscenes-nuscenes-ra-cr-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-cr, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single, tag: ""}
+    nuscenes-nuscenes-ra-full-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-gan-single: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: single, tag: ""}
+    nuscenes-nuscenes-ra-gan-multi: {test: nuscenes, split: val, models: nuscenes, run: ra-gan, frames: multi, tag: ""}
+    drivingstereo-nuscenes-day-single: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single, tag: ""}
+    drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: ""}
+    drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: ""}
+    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: ""}
 data:
   source: real                 # read nuScenes / DrivingStereo in place (data.roots); the embedded world is unused
   height: 320                  # network input 320x576 (md4all resizes 1600x900 with LANCZOS, no crop)

@@ -1,28 +1,24 @@
 # Paper-scale Oxford RobotCar profile (CVPR 2025 paper, Sec. 4.1; md4all precomputed layout). Override file,
 # merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+# No seed replicates at paper scale (each doubles the adaptation's GPU time); after `params use`, add them
+# with `syn2real params seeds 2 --runs <plain run names>`.
 #   syn2real params use params/robotcar.yaml --set data.roots.robotcar=/data/robotcar
 # Folder layout and the md4all precomputation steps: docs/datasets.md.
 dag:
   train_datasets: [robotcar]                  # only RobotCar is trained in this profile
   datasets: [robotcar]                        # day (2014-12-09) and night (2014-12-16) traversals
   baselines: {robotcar: test}                 # constant and untrained reference predictors on the test split
-  replicates:                                 # seed replicates (dag.replicates.seeds) of the Table 2 runs
-    datasets: [robotcar]
-    sa_variants: [sa-ld, sa-cv]
-    ra_variants: [ra-full]
-    runs: [sa-ld, sa-cv, ra-full]               # the day model is shared by the replicates
-    frames: [single]                          # RobotCar is evaluated single-frame (Table 2)
   sa_runs:                                    # the paper's RobotCar SA variants
-    robotcar-sa-ld: {dataset: robotcar, variant: sa-ld}
-    robotcar-sa-cv: {dataset: robotcar, variant: sa-cv}
+    robotcar-sa-ld: {dataset: robotcar, variant: sa-ld, tag: ""}
+    robotcar-sa-cv: {dataset: robotcar, variant: sa-cv, tag: ""}
   ra_runs:                                    # the paper's RobotCar RA method
-    robotcar-ra-full: {dataset: robotcar, variant: ra-full}
+    robotcar-ra-full: {dataset: robotcar, variant: ra-full, tag: ""}
   evals:                                      # Table 2 (RobotCar test, 50 m cap)
-    robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono}
-    robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single}
-    robotcar-robotcar-sa-ld-single: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single}
-    robotcar-robotcar-sa-cv-single: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single}
-    robotcar-robotcar-ra-full-single: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single}
+    robotcar-robotcar-day-mono: {test: robotcar, split: test, models: robotcar, run: day, frames: mono, tag: ""}
+    robotcar-robotcar-day-single: {test: robotcar, split: test, models: robotcar, run: day, frames: single, tag: ""}
+    robotcar-robotcar-sa-ld-single: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: ""}
+    robotcar-robotcar-sa-cv-single: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: ""}
+    robotcar-robotcar-ra-full-single: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: ""}
 data:
   source: real                 # read RobotCar in place (data.roots.robotcar); the embedded world is unused
   height: 320                  # network input 320x544: top-left 1280x768 crop, resized with LANCZOS

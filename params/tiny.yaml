@@ -5,22 +5,15 @@ dag:
   train_datasets: [nuscenes]
   datasets: [nuscenes, drivingstereo]
   sa_runs:
-    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}
+    nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv, tag: ""}
   ra_runs:
-    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full}
+    nuscenes-ra-full: {dataset: nuscenes, variant: ra-full, tag: ""}
   baselines: {nuscenes: val}
-  replicates:
-    seeds: []
-    datasets: [nuscenes]
-    sa_variants: [sa-cv]
-    ra_variants: [ra-full]
-    runs: [ra-full]
-    frames: [single]          # the tiny profile evaluates ra-full single-frame (its Ours-Single row)
   evals:
-    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono}
-    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi}
-    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single}
-    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single}
+    nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono, tag: ""}
+    nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi, tag: ""}
+    nuscenes-nuscenes-ra-full-single: {test: nuscenes, split: val, models: nuscenes, run: ra-full, frames: single, tag: ""}
+    drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: ""}
 world:
   oracle_frames: 2
   presets:

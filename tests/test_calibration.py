@@ -112,7 +112,7 @@ def test_partly_missing_inputs(tmp_path, params):
 def test_evaluation_not_in_the_dag_is_not_measured(tmp_path, params):
     """A profile whose dag.evals lacks a target's evaluation (e.g. the tiny one has no RobotCar)."""
     world_like_paper(tmp_path)
-    evals = {"nuscenes-nuscenes-day-multi": EvalSpec("nuscenes", "val", "nuscenes", "day", "multi")}
+    evals = {"nuscenes-nuscenes-day-multi": EvalSpec("nuscenes", "val", "nuscenes", "day", "multi", "")}
     rows = {r.target: r for r in cal.calibration_rows({**params, "dag": dataclasses.replace(params["dag"],
                                                                                             evals=evals)}, tmp_path)}
     assert rows["robotcar-night-abs_rel"].verdict == "not measured"

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from syn2real.config import SECTIONS, ParamsError, deep_merge, load_params, read_yaml, validate_all
+from syn2real.config import SECTIONS, ParamsError, deep_merge, load_params, read_yaml, replicate_seeds, validate_all
 from syn2real.stages import params_tool
 
 
@@ -66,32 +66,70 @@ def test_missing_key_and_unknown_section(raw):
 
 def test_run_tables_reference_defined_variants(raw):
     bad = copy.deepcopy(raw)
-    bad["dag"]["sa_runs"]["nuscenes-sa-xx"] = {"dataset": "nuscenes", "variant": "sa-xx"}
+    bad["dag"]["sa_runs"]["nuscenes-sa-xx"] = {"dataset": "nuscenes", "variant": "sa-xx", "tag": ""}
     with pytest.raises(ParamsError, match="sa-xx"):
         validate_all(bad)
 
 
-@pytest.mark.parametrize("override,needle", [
-    ({"seeds": [1]}, "must not repeat train.seed"),
-    ({"seeds": [2, 2]}, "must be distinct"),
-    ({"datasets": ["drivingstereo"]}, "need an evaluation split in dag.baselines"),
-    ({"sa_variants": ["sa-xx"]}, "'dag.replicates.sa_variants' names 'sa-xx'"),
-    ({"sa_variants": ["sa-ld"], "runs": ["sa-ld"]}, "must include train_ra.init_from = 'sa-cv'"),
-    ({"runs": ["ra-full", "ra-gan"]}, "'dag.replicates.runs' names 'ra-gan'"),
-    ({"runs": ["day", "ra-full"]}, "'dag.replicates.runs' names 'day'.*the day model is shared"),
-    ({"frames": ["both"]}, r"'dag.replicates.frames\[0\]' = 'both' is not allowed"),
+REPLICATE = {"dataset": "nuscenes", "variant": "sa-cv", "tag": "-s7"}
+
+
+@pytest.mark.parametrize("table,name,entry,needle", [
+    ("sa_runs", "nuscenes-sa-cv-s8", REPLICATE, "must be named 'nuscenes-sa-cv-s7'"),
+    ("sa_runs", "nuscenes-sa-cv-s7", {**REPLICATE, "tag": "s7"}, r"tag' = 's7' is invalid: String should match pattern '\^\(-s"),
+    ("sa_runs", "nuscenes-sa-cv-s1", {**REPLICATE, "tag": "-s1"}, "repeats train.seed = 1: the plain-named run"),
+    ("ra_runs", "nuscenes-ra-full-s7", {**REPLICATE, "variant": "ra-full"},
+     "starts from SA run 'nuscenes-sa-cv-s7'.*which dag.sa_runs lacks"),
+    ("evals", "nuscenes-nuscenes-sa-cv-multi-s7",
+     {"test": "nuscenes", "split": "test", "models": "nuscenes", "run": "sa-cv", "frames": "multi", "tag": "-s7"},
+     r"run' = 'sa-cv' with tag '-s7' is not a trained run on 'nuscenes'; choose one of \[.*'sa-cv-s2'"),
+    ("evals", "nuscenes-nuscenes-day-multi-s2",
+     {"test": "nuscenes", "split": "test", "models": "nuscenes", "run": "day", "frames": "multi", "tag": "-s2"},
+     "run' = 'day' with tag '-s2' is not a trained run"),
 ])
-def test_seed_replicates_are_checked(raw, override, needle):
+def test_seed_replicate_entries_are_checked(raw, table, name, entry, needle):
+    """A replicate entry's key repeats its tag, which is not train.seed's; RA and evaluation replicates
+    need the run they read at the same seed; the day model has no replicate."""
     bad = copy.deepcopy(raw)
-    bad["dag"]["replicates"].update(override)
+    bad["dag"][table][name] = entry
     with pytest.raises(ParamsError, match=needle):
         validate_all(bad)
 
 
-def test_seed_replicates_parse(raw):
-    good = copy.deepcopy(raw)
-    good["dag"]["replicates"]["seeds"] = [2, 3]
-    assert raw["train"]["seed"] == 1 and validate_all(good)["dag"].replicates.seeds == (2, 3)
+def test_replicate_seeds_are_read_from_the_run_tables(raw):
+    shipped = validate_all(raw)["dag"]
+    assert replicate_seeds(shipped) == (2,)
+    assert {n for n, r in shipped.sa_runs.items() if r.tag} == {"nuscenes-sa-ld-s2", "nuscenes-sa-feat-s2",
+                                                                 "nuscenes-sa-cv-s2"}
+
+
+def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tmp_path, repo_root, capsys):
+    """`syn2real params seeds` writes exactly the requested replicates (RA runs with the SA run they start
+    from), keeps comments, refuses a seed a plain run has, and setting the shipped seeds back restores the file."""
+    path = tmp_path / "params.yaml"
+    original = (repo_root / "params.yaml").read_text()
+    path.write_text(original)
+    assert params_tool.main(["seeds", "2", "5", "--params", str(path)]) == 0
+    dag = validate_all(read_yaml(path))["dag"]
+    assert replicate_seeds(dag) == (2, 5) and "nuscenes-ra-cr-s5" in dag.ra_runs
+    assert dag.evals["nuscenes-nuscenes-ra-full-multi-s5"].tag == "-s5"
+    assert "# Synthetic-adaptation trainings" in path.read_text()
+    params_tool.main(["seeds", "--params", str(path)])
+    assert replicate_seeds(validate_all(read_yaml(path))["dag"]) == ()
+    params_tool.main(["seeds", "3", "--runs", "robotcar-ra-full", "--params", str(path)])
+    dag = validate_all(read_yaml(path))["dag"]
+    assert {n for n, r in (*dag.sa_runs.items(), *dag.ra_runs.items()) if r.tag} == {"robotcar-sa-cv-s3",
+                                                                                      "robotcar-ra-full-s3"}
+    before = path.read_text()
+    with pytest.raises(ParamsError, match="repeats train.seed"):
+        params_tool.main(["seeds", "1", "--params", str(path)])
+    with pytest.raises(ParamsError, match="not plain runs"):
+        params_tool.main(["seeds", "2", "--runs", "nuscenes-ra-xx", "--params", str(path)])
+    assert path.read_text() == before  # a refused request changes nothing
+    params_tool.main(["seeds", "2", "--runs", *(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "sa-cv", "ra-plain",
+                                                                              "ra-cr", "ra-full")),
+                      "--params", str(path)])
+    assert path.read_text() == original
 
 
 def test_deep_merge_replaces_run_tables_but_merges_sections():
@@ -119,17 +157,15 @@ def test_params_use_keeps_comments_and_rejects_bad_profiles(tmp_path, repo_root)
 
 
 def test_params_use_round_trip_keeps_the_file_byte_for_byte(tmp_path, repo_root):
-    """Setting a flow list and setting it back restores params.yaml exactly (an empty list once made ruamel
-    fold the next mapping into one invalid line)."""
+    """Setting a flow list and setting it back restores params.yaml exactly."""
     path = tmp_path / "params.yaml"
     original = (repo_root / "params.yaml").read_text()
     path.write_text(original)
-    shipped = list(read_yaml(path)["dag"]["replicates"]["seeds"])
-    params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[]"])
-    assert validate_all(read_yaml(path))["dag"].replicates.seeds == ()
-    params_tool.main(["use", "--params", str(path), "--set", "dag.replicates.seeds=[5, 6]"])
-    assert "    seeds: [5, 6]  " in path.read_text() and validate_all(read_yaml(path))["dag"].replicates.seeds == (5, 6)
-    params_tool.main(["use", "--params", str(path), "--set", f"dag.replicates.seeds={shipped}"])
+    shipped = list(read_yaml(path)["world"]["physics"]["rain"]["droplets"])
+    params_tool.main(["use", "--params", str(path), "--set", "world.physics.rain.droplets=[0, 0]"])
+    assert validate_all(read_yaml(path))["world"].physics.rain.droplets == (0, 0)
+    assert "      droplets: [0, 0]  " in path.read_text()
+    params_tool.main(["use", "--params", str(path), "--set", f"world.physics.rain.droplets={shipped}"])
     assert path.read_text() == original
 
 

@@ -69,20 +69,20 @@ RULES = [
     (["data.width=200"], "'data.width' = 200 is not a size the networks accept: it must be a multiple of 32"),
     (["data.height=32"], "params key 'data.height' = 32 is out of range: it must be >= 64."),
     # names both runners accept, and what they refer to
-    (["dag.evals={nuscenes-day: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono}}"],
+    (["dag.evals={nuscenes-day: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: \"\"}}"],
      "params key 'dag.evals.nuscenes-day' must be named 'nuscenes-nuscenes-day-mono' (<test>-<models>-<run>-"
-     "<frames>)"),
-    (["dag.evals={Night Eval: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono}}"],
+     "<frames><tag>)"),
+    (["dag.evals={Night Eval: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: \"\"}}"],
      "params key 'dag.evals' names 'Night Eval', which is not allowed: names must match ^[a-z0-9][a-z0-9_-]*$"),
     (["dag.evals={robotcar-nuscenes-sa-feat-single: {test: robotcar, split: test, models: nuscenes, run: sa-feat, "
-      "frames: single}}", "dag.sa_runs={nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv}, robotcar-sa-cv: "
-      "{dataset: robotcar, variant: sa-cv}}"],
+      "frames: single, tag: \"\"}}", "dag.sa_runs={nuscenes-sa-cv: {dataset: nuscenes, variant: sa-cv, tag: \"\"}, robotcar-sa-cv: "
+      "{dataset: robotcar, variant: sa-cv, tag: \"\"}}"],
      "params key 'dag.evals.robotcar-nuscenes-sa-feat-single.run' = 'sa-feat' is not a trained run on 'nuscenes'"),
     (["dag.evals={drivingstereo-robotcar-day-single: {test: drivingstereo, split: test, models: robotcar, "
-      "run: day, frames: single}}", "dag.datasets=[nuscenes, robotcar]"],
+      "run: day, frames: single, tag: \"\"}}", "dag.datasets=[nuscenes, robotcar]"],
      "'dag.evals.drivingstereo-robotcar-day-single.test' = 'drivingstereo' is not in dag.datasets"),
-    (["dag.sa_runs={cv-on-nuscenes: {dataset: nuscenes, variant: sa-cv}, robotcar-sa-cv: {dataset: robotcar, "
-      "variant: sa-cv}}"], "params key 'dag.sa_runs.cv-on-nuscenes' must be named 'nuscenes-sa-cv'"),
+    (["dag.sa_runs={cv-on-nuscenes: {dataset: nuscenes, variant: sa-cv, tag: \"\"}, robotcar-sa-cv: {dataset: robotcar, "
+      "variant: sa-cv, tag: \"\"}}"], "params key 'dag.sa_runs.cv-on-nuscenes' must be named 'nuscenes-sa-cv'"),
     (["@tiny", "train_ra.init_from=sa-ld"],
      "params key 'dag.sa_runs' lacks 'nuscenes-sa-ld': the prior, figures and RA stages of 'nuscenes' read"),
     (["dag.train_datasets=[nuscenes]"], "'dag.sa_runs.robotcar-sa-ld.dataset' = 'robotcar' is not in "

@@ -83,24 +83,33 @@ def test_the_dag_description_is_small_and_each_stage_is_written_once():
 
 
 def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(graphs, tmp_path):
-    """Two more seeds in `dag.replicates.seeds` add the replicate chain (same in both runners) and leave every
-    existing stage as it was (only `tables` reads the new metrics), so adding seeds reruns nothing that ran."""
+    """Two more seeds (`syn2real params seeds`) add the replicate chain as more instances of the same stages
+    (same in both runners) and leave every existing stage as it was (only `tables` reads the new metrics), so
+    adding seeds reruns nothing that ran."""
     _, base_dvc, _ = graphs
     root = copy_repo(tmp_path)
-    seeds = list(read_yaml(root / "params.yaml")["dag"]["replicates"]["seeds"]) + [11, 12]
-    params_tool.main(["use", "--params", str(root / "params.yaml"), "--set", f"dag.replicates.seeds={seeds}"])
+    params_tool.main(["seeds", "2", "11", "12", "--params", str(root / "params.yaml")])
     dvc_stages, smk_stages = dag.dvc_graph(root), dag.snakemake_graph(root)
     assert not dag.compare(dvc_stages, smk_stages), "\n".join(dag.compare(dvc_stages, smk_stages))
     added = sorted(set(dvc_stages) - set(base_dvc))
-    rep = read_yaml(root / "params.yaml")["dag"]["replicates"]
-    per_seed = len(rep["sa_variants"]) + len(rep["ra_variants"]) + len(rep["runs"]) * len(rep["frames"])
-    assert len(added) == 2 * per_seed and all("_seed@" in n for n in added), added
-    assert "train_ra_seed@nuscenes-ra-full-12" in added and "evaluate_seed@nuscenes-sa-cv-multi-11" in added
-    ra12 = dvc_stages["train_ra_seed@nuscenes-ra-full-12"]
+    per_seed = [n.removesuffix("-s2") for n in base_dvc if n.endswith("-s2")]
+    assert len(per_seed) >= 6 and sorted(added) == sorted(f"{n}-s{s}" for n in per_seed for s in (11, 12)), added
+    assert {n.split("@")[0] for n in added} == {"train_sa", "train_ra", "evaluate"}  # no stage kind of its own
+    ra12 = dvc_stages["train_ra@nuscenes-ra-full-s12"]
     assert {"models/nuscenes/sa-cv-s12", "models/nuscenes/day", "data/checked/train_ra/nuscenes-ra-full"} <= ra12.deps
-    assert "--seed 12" in ra12.cmd
+    assert ra12.cmd.endswith("--seed-tag=-s12") and "models/nuscenes/ra-full-s12" in ra12.outs
+    assert "reports/metrics/nuscenes/nuscenes-sa-cv-multi-s11.json" in dvc_stages[
+        "evaluate@nuscenes-nuscenes-sa-cv-multi-s11"].outs
     changed = [n for n in base_dvc if base_dvc[n] != dvc_stages[n]]
     assert changed == ["tables"], changed
+
+
+def test_each_stage_kind_is_one_dvc_yaml_entry_for_every_seed():
+    """The plain runs and their seed replicates are instances of one entry each (no `*_seed` twins)."""
+    entries = dag.load_dvc_yaml(REPO)["stages"]
+    assert not [k for k in entries if "seed" in k]
+    stages = dag.resolve(dag.load_dvc_yaml(REPO), read_yaml(REPO / "params.yaml"))
+    assert {s.kind for s in stages.values() if s.name.endswith("-s2")} == {"train_sa", "train_ra", "evaluate"}
 
 
 def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):
@@ -130,7 +139,7 @@ def test_a_variant_only_key_is_tracked_by_exactly_the_variants_that_read_it(grap
     exactly what its variant reads (from train_ra.variants in params.yaml: ra-plain reweights nothing and has
     no prior; ra-full's KL prior reads the prior section and Dist_day)."""
     _, dvc_stages, _ = graphs
-    trainings = {n: s for n, s in dvc_stages.items() if n.startswith(("train_ra@", "train_ra_seed@"))}
+    trainings = {n: s for n, s in dvc_stages.items() if n.startswith("train_ra@")}
     assert len(trainings) >= 5
     for name, stage in trainings.items():
         assert not stage.params & {"train_ra.beta", "train_ra.epsilon", "train_ra.kl_weight", "train_ra.gan_weight",

@@ -168,19 +168,19 @@ def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
 
 
 def test_seed_replicates_rerun_nothing_that_ran_and_give_mean_and_std(runs):
-    """Adding a seed (dag.replicates.seeds) makes only the replicate chain and the tables stale, in both
-    runners; after `dvc repro` the tables print mean ± std over train.seed and the replicate."""
+    """Adding a seed (`syn2real params seeds 7 --runs nuscenes-ra-full`) makes only the replicate chain and the
+    tables stale, in both runners; after `dvc repro` the tables print mean ± std over train.seed and the
+    replicate."""
     dvc_root, smk_root, _, _ = runs
+    before = stale_snakemake_rules(smk_root)  # what earlier tests left stale in the Snakemake copy
     for root in (dvc_root, smk_root):
-        run(["syn2real", "params", "use", "--set", "dag.replicates.seeds=[7]"], root)
-    replicate = {"train_sa_seed@nuscenes-sa-cv-7", "train_ra_seed@nuscenes-ra-full-7",
-                 "evaluate_seed@nuscenes-ra-full-single-7"}
+        run(["syn2real", "params", "seeds", "7", "--runs", "nuscenes-ra-full"], root)
+    replicate = {"train_sa@nuscenes-sa-cv-s7", "train_ra@nuscenes-ra-full-s7",
+                 "evaluate@nuscenes-nuscenes-ra-full-single-s7", "evaluate@drivingstereo-nuscenes-ra-full-single-s7"}
     assert stale_dvc_stages(dvc_root) == replicate | {"check_params", "tables"}
     planned = stale_snakemake_rules(smk_root)
-    assert {r: planned.get(r) for r in ("train_sa_seed", "train_ra_seed", "evaluate_seed", "train_day",
-                                        "train_sa", "prior")} == {
-        "train_sa_seed": 1, "train_ra_seed": 1, "evaluate_seed": 1, "train_day": None, "train_sa": None,
-        "prior": None}
+    added = {r: planned.get(r, 0) - before.get(r, 0) for r in ("train_sa", "train_ra", "evaluate", "train_day", "prior")}
+    assert added == {"train_sa": 1, "train_ra": 1, "evaluate": 2, "train_day": 0, "prior": 0}, (before, planned)
     log = run(["dvc", "repro"], dvc_root)
     assert set(re.findall(r"Running stage '([^']+)'", log)) == replicate | {"check_params", "tables"}
     weights = dvc_root / "models/nuscenes"

@@ -1,39 +1,44 @@
 """`syn2real <command> ...`: one command per pipeline stage plus a few tools.
 
-Each command lives in its own module under `syn2real.stages` and exposes `main(argv) -> int`; modules are
-imported lazily so `syn2real --help` stays fast and a broken optional dependency only affects its command.
+Each command lives in its own module under `syn2real.stages`, found by its docstring's first line
+("`syn2real <command> ...`: help"), and exposes `main(argv) -> int`; modules are imported lazily so
+`syn2real --help` stays fast and a broken optional dependency only affects its command.
 """
 
 from __future__ import annotations
 
+import ast
 import datetime
 import fcntl
 import importlib
 import os
+import re
 import sys
 import time
 from pathlib import Path
 
 from syn2real.errors import UserError
 
-COMMANDS: dict[str, tuple[str, str]] = {
-    "generate": ("syn2real.stages.generate", "render an embedded-world preset into data/raw/<dataset>"),
-    "world_figure": ("syn2real.stages.world_figure", "grid of every preset x condition with its depth"),
-    "split": ("syn2real.stages.split", "build train/val/test index tables for one dataset"),
-    "pair": ("syn2real.stages.pair", "translate daytime training frames to synthetic night/rain (Phi_aug)"),
-    "train_day": ("syn2real.stages.train_day", "train the daytime Manydepth model (self-supervised)"),
-    "prior": ("syn2real.stages.prior", "daytime depth distribution Dist_day from the day model"),
-    "train_sa": ("syn2real.stages.train_sa", "synthetic adaptation (L_d, L_cv, L_T)"),
-    "train_ra": ("syn2real.stages.train_ra", "real adaptation (consistency reweighting, KL prior)"),
-    "evaluate": ("syn2real.stages.evaluate", "metrics per condition for one weights folder on one test set"),
-    "figures": ("syn2real.stages.figures", "synthetic-vs-real gap (figure + gap.json) and consistency maps"),
-    "tables": ("syn2real.stages.tables", "the paper's tables and figures from our metrics"),
-    "calibration": ("syn2real.stages.calibration", "the world's calibration targets: paper, measured, met"),
-    "predict": ("syn2real.stages.predict", "depth for your own images from a Manydepth-format folder"),
-    "paper_map": ("syn2real.stages.paper_map", "docs/paper_map.md: every equation of the paper -> its code"),
-    "params": ("syn2real.stages.params_tool", "validate params.yaml or switch it to a profile"),
-    "doctor": ("syn2real.stages.doctor", "versions, devices, dataset roots, DAG agreement"),
-}
+STAGES_DIR = Path(__file__).resolve().parent / "stages"
+# A command module's docstring starts "`syn2real <command> [args]`: <one-line help>".
+_HEAD = re.compile(r"^`syn2real (\w+)[^`]*`: (.+)$")
+TOOLS = frozenset({"predict", "params", "doctor"})  # commands that are no pipeline stage
+
+
+def discover_commands(stages_dir: Path = STAGES_DIR) -> dict[str, tuple[str, str]]:
+    """``{command: (module, help)}`` of every module in `stages_dir` whose docstring names its command, so a
+    new stage is its module, its params section and its dvc.yaml entry (nothing to register here). Read with
+    `ast`, without importing: `syn2real --help` stays fast and a broken optional import affects one command."""
+    found = {}
+    for path in sorted(stages_dir.glob("*.py")):
+        doc = ast.get_docstring(ast.parse(path.read_text(), filename=str(path)))
+        head = _HEAD.match(doc.splitlines()[0]) if doc else None
+        if head:
+            found[head.group(1)] = (f"syn2real.stages.{path.stem}", head.group(2))
+    return found
+
+
+COMMANDS = discover_commands()
 
 
 def _usage() -> str:
@@ -75,7 +80,7 @@ def one_paragraph(err: BaseException) -> str:
     return " ".join(text.split())
 
 
-PIPELINE_STAGES = frozenset(COMMANDS) - {"predict", "params", "doctor"}
+PIPELINE_STAGES = frozenset(COMMANDS) - TOOLS
 # An ignored log (logs/ is in .gitignore): a run never dirties the git tree. A run worth keeping is copied
 # to reports/benchmarks/ by hand (README "Results" says which).
 STAGE_TIMES = Path("logs/stage_times.tsv")

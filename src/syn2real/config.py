@@ -113,10 +113,19 @@ def section(cls: type) -> type:
 # Sections
 
 
+# A run's or evaluation's seed tag: "" for the plain-named run (seed train.seed), "-s<seed>" for a seed
+# replicate (its folder
+# models/<ds>/<variant>-s<seed>, its metrics file <...>-<frames>-s<seed>.json). One dvc.yaml entry per stage
+# kind instantiates every (run, seed) listed in the dag tables (DVC cannot template a union of a list and a
+# product); `syn2real params seeds` writes the replicate entries.
+Tag = Annotated[Str, Field(pattern=r"^(-s[0-9]+)?$")]
+
+
 @section
 class RunSpec:
     dataset: Dataset
     variant: Name
+    tag: Tag             # "" (the plain-named run, seed train.seed) or "-s<seed>" (a seed replicate)
 
 
 @section
@@ -126,17 +135,7 @@ class EvalSpec:
     models: Dataset
     run: Name
     frames: Frames
-
-
-@section
-class ReplicateParams:
-    """Seed replicates of the adaptation chain (stages *_seed) from the one day model; `seeds` empty: none."""
-    seeds: tuple[Int, ...]
-    datasets: tuple[Str, ...]
-    sa_variants: tuple[Str, ...]
-    ra_variants: tuple[Str, ...]
-    runs: tuple[Str, ...]
-    frames: tuple[Frames, ...]
+    tag: Tag             # the evaluated run's seed tag ("" for the day model, which every seed shares)
 
 
 @section
@@ -147,7 +146,17 @@ class DagParams:
     ra_runs: dict[Name, RunSpec]
     evals: dict[Name, EvalSpec]
     baselines: dict[Dataset, Split]
-    replicates: ReplicateParams
+
+
+def tag_seed(tag: str) -> int | None:
+    """The replicate seed of a tag ("-s2" -> 2), None for the plain-named run."""
+    return int(tag[2:]) if tag else None
+
+
+def replicate_seeds(dag: DagParams) -> tuple[int, ...]:
+    """The seeds of the ``-s<seed>`` replicates in the run tables, ascending."""
+    tags = {r.tag for r in (*dag.sa_runs.values(), *dag.ra_runs.values())}
+    return tuple(sorted(s for s in map(tag_seed, tags) if s is not None))
 
 
 @section
@@ -705,7 +714,8 @@ def parse_dataclass(cls: type, raw: Any, key: str) -> Any:
 
 
 def _check_runs(p: Params) -> None:
-    """Run tables name defined variants on trained datasets, under the names both runners give their stages."""
+    """Run tables name defined variants on trained datasets, under the names both runners give their stages;
+    a replicate's seed is not train.seed (that is the plain-named run)."""
     dag = p.dag
     for table, variants in (("sa_runs", p.train_sa.variants), ("ra_runs", p.train_ra.variants)):
         for name, run in getattr(dag, table).items():
@@ -716,9 +726,13 @@ def _check_runs(p: Params) -> None:
             if run.dataset not in dag.train_datasets:
                 raise ParamsError(f"{key}.dataset' = {run.dataset!r} is not in dag.train_datasets "
                                   f"{list(dag.train_datasets)} (it has no day model); add it there or drop the run.")
-            if name != f"{run.dataset}-{run.variant}":
-                raise ParamsError(f"{key}' must be named '{run.dataset}-{run.variant}' (<dataset>-<variant>): "
-                                  f"Snakemake derives its stage names and paths from those two, DVC from the name.")
+            if tag_seed(run.tag) == p.train.seed:
+                raise ParamsError(f"{key}.tag' = {run.tag!r} repeats train.seed = {p.train.seed}: the plain-named "
+                                  f"run (tag '') trains with that seed already; choose another replicate seed.")
+            if name != f"{run.dataset}-{run.variant}{run.tag}":
+                raise ParamsError(f"{key}' must be named '{run.dataset}-{run.variant}{run.tag}' "
+                                  f"(<dataset>-<variant><tag>): Snakemake derives its stage names and paths from "
+                                  f"those, DVC from the name.")
     names = [*p.train_sa.variants, *p.train_ra.variants, "day"]
     shared = sorted({n for n in names if names.count(n) > 1})
     if shared:
@@ -727,22 +741,26 @@ def _check_runs(p: Params) -> None:
 
 
 def _check_evals(p: Params) -> None:
-    """Each evaluation reads a trained run and is named <test>-<models>-<run>-<frames>, as both runners need."""
+    """Each evaluation reads a trained run and is named <test>-<models>-<run>-<frames><tag>, as both runners
+    need."""
     dag = p.dag
-    trained = {(r.dataset, r.variant) for r in (*dag.sa_runs.values(), *dag.ra_runs.values())}
-    trained |= {(ds, "day") for ds in dag.train_datasets}
+    trained = {(r.dataset, r.variant, r.tag) for r in (*dag.sa_runs.values(), *dag.ra_runs.values())}
+    trained |= {(ds, "day", "") for ds in dag.train_datasets}
     for name, ev in dag.evals.items():
         key = f"params key 'dag.evals.{name}"
         if ev.test not in dag.datasets:
             raise ParamsError(f"{key}.test' = {ev.test!r} is not in dag.datasets {list(dag.datasets)}.")
-        if (ev.models, ev.run) not in trained:
-            runs = sorted(r for ds, r in trained if ds == ev.models)
-            raise ParamsError(f"{key}.run' = {ev.run!r} is not a trained run on {ev.models!r}; choose one of "
-                              f"{runs} (dag.sa_runs / dag.ra_runs, or day for a dataset of dag.train_datasets).")
-        canonical = f"{ev.test}-{ev.models}-{ev.run}-{ev.frames}"
+        if (ev.models, ev.run, ev.tag) not in trained:
+            runs = sorted(f"{r}{t}" for ds, r, t in trained if ds == ev.models)
+            tagged = f" with tag {ev.tag!r}" if ev.tag else ""
+            raise ParamsError(f"{key}.run' = {ev.run!r}{tagged} is not a trained run on {ev.models!r}; choose one "
+                              f"of {runs} (run + tag, from dag.sa_runs / dag.ra_runs, or day with tag '' for a "
+                              f"dataset of dag.train_datasets).")
+        canonical = f"{ev.test}-{ev.models}-{ev.run}-{ev.frames}{ev.tag}"
         if name != canonical:
-            raise ParamsError(f"{key}' must be named '{canonical}' (<test>-<models>-<run>-<frames>): Snakemake "
-                              f"finds an evaluation by that name and both runners name its metrics file after it.")
+            raise ParamsError(f"{key}' must be named '{canonical}' (<test>-<models>-<run>-<frames><tag>): "
+                              f"Snakemake finds an evaluation by that name and both runners name its metrics "
+                              f"file after it.")
 
 
 def _check_datasets(p: Params) -> None:
@@ -772,6 +790,12 @@ def _check_adaptation(p: Params) -> None:
         if f"{ds}-{init}" not in p.dag.sa_runs:
             raise ParamsError(f"params key 'dag.sa_runs' lacks '{ds}-{init}': the prior, figures and RA stages of "
                               f"{ds!r} read that SA model (train_ra.init_from = {init!r}); add the run.")
+    for name, run in p.dag.ra_runs.items():
+        start = f"{run.dataset}-{init}{run.tag}"
+        if start not in p.dag.sa_runs:
+            raise ParamsError(f"params key 'dag.ra_runs.{name}' starts from SA run '{start}' (train_ra.init_from "
+                              f"= {init!r} at its seed tag {run.tag!r}), which dag.sa_runs lacks; add it "
+                              f"(`syn2real params seeds` writes replicate entries in pairs).")
     unmade = sorted(c for c, share in p.train_sa.mix.items() if share > 0 and c != "day" and c not in p.pair.conditions)
     if unmade:
         raise ParamsError(f"params key 'train_sa.mix' gives {unmade} a share, but pair.conditions = "
@@ -808,34 +832,12 @@ def imagenet_missing(path: str | Path, num_layers: int) -> str:
             f"model.pretrained_path: null to start from random weights.")
 
 
-def _check_replicates(p: Params) -> None:
-    """Replicate lists name trained things, seeds are new, and every evaluated run is replicated."""
-    rep, key = p.dag.replicates, "params key 'dag.replicates"
-    choices = {"datasets": tuple(p.dag.baselines), "sa_variants": tuple(p.train_sa.variants),
-               "ra_variants": tuple(p.train_ra.variants),
-               "runs": (*rep.sa_variants, *rep.ra_variants)}
-    why = {"datasets": " (datasets need an evaluation split in dag.baselines).",
-           "runs": " (runs: the replicated SA/RA variants; the day model is shared)."}
-    for field, allowed in choices.items():
-        for name in getattr(rep, field):
-            if name not in allowed:
-                raise ParamsError(f"{key}.{field}' names {name!r}; choose from {list(allowed)}{why.get(field, '.')}")
-    if rep.ra_variants and p.train_ra.init_from not in rep.sa_variants:
-        raise ParamsError(f"{key}.sa_variants' must include train_ra.init_from = {p.train_ra.init_from!r}: "
-                          f"the replicated RA variants start from its replicate.")
-    train_seed = p.train.seed
-    if train_seed in rep.seeds or len(set(rep.seeds)) != len(rep.seeds):
-        raise ParamsError(f"{key}.seeds' = {list(rep.seeds)} must be distinct and must not repeat train.seed "
-                          f"= {train_seed} (that seed is the first replicate already, under the plain names).")
-
-
 def _cross_checks(p: Params) -> None:
     _check_datasets(p)
     _check_runs(p)
     _check_evals(p)
     _check_adaptation(p)
     _check_init(p.model)
-    _check_replicates(p)
 
 
 # ----------------------------------------------------------------------------------------------------------

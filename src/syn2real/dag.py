@@ -59,7 +59,7 @@ def typed(config: Any) -> Any:
         return {k: typed(v) for k, v in config.items()}
     if isinstance(config, list):
         return [typed(v) for v in config]
-    if isinstance(config, str):
+    if isinstance(config, str) and config:  # "" stays "" (a plain run's seed tag), YAML would read None
         try:
             value = yaml.safe_load(config)
         except yaml.YAMLError:

@@ -49,8 +49,8 @@ class Row:
 
 
 def metrics_path(metrics_dir: Path, ev: EvalSpec) -> Path:
-    """The evaluate stage's JSON: ``<metrics>/<test>/<models>-<run>-<frames>.json``."""
-    return Path(metrics_dir) / ev.test / f"{ev.models}-{ev.run}-{ev.frames}.json"
+    """The evaluate stage's JSON: ``<metrics>/<test>/<models>-<run>-<frames><tag>.json``."""
+    return Path(metrics_dir) / ev.test / f"{ev.models}-{ev.run}-{ev.frames}{ev.tag}.json"
 
 
 def read_json(path: Path) -> dict | None:

@@ -7,7 +7,7 @@ of both runs (the evaluate stage's ``<stem>.tsv``), pairs them by image, and res
 mean of ``baseline - ours`` (positive = ours is better) with its 95 % percentile interval. An interval that
 contains 0 says the two runs are not distinguishable on this test set. It measures the test images' sampling
 noise only, not training noise: two trainings that differ only in float rounding can land further apart
-than these intervals (README "Results"); seed replicates (`dag.replicates.seeds`) measure that.
+than these intervals (README "Results"); seed replicates (`syn2real params seeds`) measure that.
 """
 
 from __future__ import annotations

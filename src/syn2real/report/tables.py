@@ -103,7 +103,7 @@ def row_convergence(row: RowSpec, seeds: Sequence[int | None], models_dir: Path 
 def our_block(spec: TableSpec, metrics_dir: Path, replicate_seeds: Sequence[int] = (),
               data_source: str = "procedural", models_dir: Path | None = None) -> Block:
     """Our rows of one table from the metrics folder: the plain-named run (train.seed) plus whichever of its
-    ``-s<seed>`` replicates exist (`replicate_seeds`, params dag.replicates.seeds); `data_source` (params
+    ``-s<seed>`` replicates exist (`replicate_seeds`: config.replicate_seeds of the dag run tables); `data_source` (params
     `data.source`) names the data; `models_dir` holds the runs' ``train.json`` (None: convergence unknown)."""
     seed_list: list[int | None] = [None, *replicate_seeds]
     rows = []
@@ -236,7 +236,7 @@ def render_markdown(spec: TableSpec, blocks: Sequence[Block], claims: Sequence[d
                 default=1)
     if seeds > 1:
         lines += [f"Values with ± are the mean and sample std over up to {seeds} training seeds (train.seed and "
-                  "dag.replicates.seeds; the CSV has n_seeds per row); plain values are one seed.", ""]
+                  "the -s<seed> replicates of the dag run tables; the CSV has n_seeds per row); plain values are one seed.", ""]
     lines += ["## Relative improvement (the paper's way: per condition (base - ours) / base, then the mean; "
               "δ1: (ours - base) / base)", "", "| Rows | Source | " + " | ".join(HEADERS.values()) + " |",
               "|---|---|" + "---|" * len(METRICS)]

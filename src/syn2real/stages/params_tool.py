@@ -1,4 +1,4 @@
-"""`syn2real params`: validate params.yaml, switch it to a profile, or write its JSON schema.
+"""`syn2real params`: validate params.yaml, switch it to a profile, write its seed replicates or its JSON schema.
 
     syn2real params check                       # validate every section and the files it names; exit 1 if bad
     syn2real params schema                      # write workflow/schemas/params.schema.json (Snakemake validate())
@@ -6,9 +6,14 @@
         --out data/checked/train_ra/nuscenes-ra-full    # what only ra-full reads: keys (+ Dist_day for KL)
     syn2real params use params/tiny.yaml        # merge a profile over the current params.yaml
     syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes
+    syn2real params seeds 2 3                   # seed replicates 2 and 3 of the runs replicated now
+    syn2real params seeds 2 --runs nuscenes-sa-cv nuscenes-ra-full   # ... of these runs (RA: with its SA start)
+    syn2real params seeds                       # no replicates
 
 A profile is an override file: its mappings are merged key by key over params.yaml, everything else replaces.
 The merged result is validated before params.yaml is (atomically) rewritten, so a bad profile changes nothing.
+`seeds` writes the replicate entries of the dag run tables (syn2real.replicates): adding a seed adds stages to
+both runners and changes none that ran.
 """
 
 from __future__ import annotations
@@ -19,11 +24,13 @@ from typing import Any
 
 import yaml
 
-from syn2real.config import (default_params_path, SCHEMA_PATH, ParamsError, deep_merge, merges_recursively, missing_files, params_schema,
+from syn2real.config import (default_params_path, SCHEMA_PATH, ParamsError, deep_merge, missing_files, params_schema,
                               parse_params, ra_variant_view, reads_prior, read_yaml, validate_all, VIEW_PARAMS,
                               VIEW_PRIOR)
 from syn2real.errors import DataError
 from syn2real.io import atomic_path, write_json, write_text
+from syn2real.params_text import rewrite_preserving_comments, rewrite_tables
+from syn2real.replicates import TABLES, replicated_runs, with_seeds
 
 
 def parse_assignment(text: str) -> dict[str, Any]:
@@ -68,8 +75,11 @@ def merged_params(base: dict, profiles: list[dict], assignments: list[str]) -> d
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="syn2real params", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("action", choices=["check", "use", "schema", "view"])
-    parser.add_argument("profiles", nargs="*", type=Path, help="override files merged in order")
+    parser.add_argument("action", choices=["check", "use", "schema", "view", "seeds"])
+    parser.add_argument("operands", nargs="*", metavar="PROFILE|SEED",
+                        help="use: override files merged in order; seeds: the replicate seeds")
+    parser.add_argument("--runs", nargs="+", default=None, metavar="NAME",
+                        help="seeds: plain runs to replicate (default: those replicated now)")
     parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--params", type=Path, default=Path(default_params_path()))
     parser.add_argument("--out", type=Path, default=SCHEMA_PATH, help="schema / view: where to write it")
@@ -83,6 +93,8 @@ def main(argv: list[str]) -> int:
         write_json(args.out, params_schema())
         print(f"{args.out}: JSON schema of params written.")
         return 0
+    if args.action == "seeds":
+        return set_seeds(args.params, args.operands, args.runs)
     base = read_yaml(args.params)
     if args.action == "view":
         write_view(args.out, parse_params(base), args.variant, args.prior)
@@ -95,64 +107,31 @@ def main(argv: list[str]) -> int:
             write_text(args.stamp, "params valid\n")
         print(f"{args.params}: all sections valid.")
         return 0
-    overrides = [read_yaml(p) for p in args.profiles]
+    overrides = [read_yaml(Path(p)) for p in args.operands]
     merged_params(base, overrides, args.assignments)  # validate first: a bad profile changes nothing
     write_text(args.params, rewrite_preserving_comments(args.params.read_text(), overrides
                                                         + [parse_assignment(a) for a in args.assignments]))
-    print(f"{args.params}: merged {', '.join(map(str, args.profiles)) or 'assignments'}; validated.")
+    print(f"{args.params}: merged {', '.join(args.operands) or 'assignments'}; validated.")
     return 0
 
 
-def _like(old: Any, value: Any) -> Any:
-    """`value` as a ruamel node styled like the `old` one (flow or block) and keeping its end-of-line
-    comment: a bare list put where a commented flow list was lets ruamel misplace that comment."""
-    from ruamel.yaml.comments import CommentedMap, CommentedSeq
-
-    if isinstance(value, list) and isinstance(old, (CommentedSeq, list)):
-        new = CommentedSeq(value)
-    elif isinstance(value, dict) and isinstance(old, (CommentedMap, dict)):
-        new = CommentedMap(value)
-    else:
-        return value
-    scalars = isinstance(value, list) and all(not isinstance(v, (list, dict)) for v in value)
-    if scalars or (hasattr(old, "fa") and old.fa.flow_style()):  # params.yaml writes lists as [a, b]
-        new.fa.set_flow_style()
-    if getattr(old, "ca", None) is not None:
-        new._yaml_comment = old.ca
-    return new
-
-
-def _merge_into(node: Any, override: dict, path: str = "") -> None:
-    for key, value in override.items():
-        sub = f"{path}.{key}" if path else str(key)
-        if merges_recursively(sub, value, node.get(key)):
-            _merge_into(node[key], value, sub)
-        else:
-            node[key] = _like(node.get(key), value)
-
-
-def rewrite_preserving_comments(text: str, overrides: list[dict]) -> str:
-    """Apply overrides to YAML text with ruamel's round-trip mode, so the per-key comments survive."""
-    from io import StringIO
-
-    from ruamel.yaml import YAML
-
-    rt = YAML()
-    rt.width = 4096  # never fold a long line: the file stays as its author wrapped it
-    rt.representer.add_representer(type(None), lambda r, _: r.represent_scalar("tag:yaml.org,2002:null", "null"))
-    doc = rt.load(text)
-    for override in overrides:
-        _merge_into(doc, override)
-    out = StringIO()
-    rt.dump(doc, out)
-    expected = yaml.safe_load(text) or {}
-    for override in overrides:
-        expected = deep_merge(expected, override)
+def set_seeds(path: Path, seeds: list[str], runs: list[str] | None) -> int:
+    """`syn2real params seeds`: exactly these replicate seeds in the dag run tables, validated, then written."""
+    if not all(s.isdigit() for s in seeds):
+        raise ParamsError(f"`syn2real params seeds` takes seed numbers (0, 1, 2, ...), got {seeds}.")
+    base = read_yaml(path)
+    dag = base["dag"]
+    runs = replicated_runs(dag) if runs is None else runs
+    if seeds and not runs:
+        raise ParamsError("no run has a seed replicate yet, so there is none to extend: name the runs, e.g. "
+                          "`syn2real params seeds 2 --runs nuscenes-sa-cv nuscenes-ra-full`.")
     try:
-        written = yaml.safe_load(out.getvalue())
-    except yaml.YAMLError:
-        written = None
-    if written != expected:  # never write a file that does not say what was asked
-        raise ParamsError("could not rewrite params.yaml with its comments kept (ruamel produced a different "
-                          "document); nothing was changed: edit the key by hand or pass a smaller --set.")
-    return out.getvalue()
+        tables = with_seeds(dag, [int(s) for s in seeds], runs, base["train_ra"]["init_from"])
+    except ValueError as err:
+        raise ParamsError(str(err)) from None
+    validate_all({**base, "dag": {**dag, **tables}})  # e.g. a seed equal to a plain run's: nothing is written
+    write_text(path, rewrite_tables(path.read_text(), "dag", tables))
+    before, after = (sum(len(t[n]) for n in TABLES) for t in (dag, tables))
+    print(f"{path}: replicate seeds {', '.join(seeds) or 'none'} of {', '.join(runs)}; {len(tables['evals'])} evaluations, "
+          f"{after - before:+d} entries; validated.")
+    return 0

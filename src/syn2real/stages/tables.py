@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from syn2real.config import load_params, default_params_path
+from syn2real.config import load_params, default_params_path, replicate_seeds
 from syn2real.io import atomic_path, write_json
 from syn2real.errors import DataError
 from syn2real.evaluation.aggregate import condition_groups
@@ -84,7 +84,7 @@ def main(argv: list[str]) -> int:
     params = load_params(args.params)
     metrics_dir, out_dir = Path(args.metrics), Path(args.out)
     models_dir = Path(args.models) if args.models else None
-    for path in write_tables(metrics_dir, out_dir, params["dag"].replicates.seeds, params["data"].source,
+    for path in write_tables(metrics_dir, out_dir, replicate_seeds(params["dag"]), params["data"].source,
                              params["tables"].bootstrap_resamples, models_dir, params["train"].seed):
         print(f"wrote {path}")
     if args.calibration:

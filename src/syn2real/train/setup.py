@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -31,9 +32,19 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--plots", type=Path, default=None,
                         help="also write the loss curves here (reports/plots/<ds>/<run>.tsv, a DVC plot) and as "
                              "TensorBoard events to logs/tensorboard/<ds>/<run>")
-    parser.add_argument("--seed", type=int, default=None,
-                        help="train with this seed instead of train.seed (the seed replicates of dag.replicates)")
+    seeds = parser.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=int, default=None, help="train with this seed instead of train.seed")
+    seeds.add_argument("--seed-tag", dest="seed", type=seed_of_tag, default=None, metavar="TAG",
+                       help="the seed tag of a dag.sa_runs / ra_runs entry: '' trains with train.seed (the "
+                            "plain-named run), '-s<seed>' with that seed (its replicate)")
     return parser
+
+
+def seed_of_tag(tag: str) -> int | None:
+    """`--seed-tag` value: '' -> None (train.seed), '-s<seed>' -> seed."""
+    if tag and not re.fullmatch(r"-s[0-9]+", tag):
+        raise argparse.ArgumentTypeError(f"a seed tag is '' or '-s<seed>' (e.g. -s2), got {tag!r}")
+    return int(tag[2:]) if tag else None
 
 
 def publish_curves(args: argparse.Namespace) -> None:
