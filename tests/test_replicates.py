@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import pytest
 
 from syn2real.replicates import replicated_runs, with_seeds
@@ -45,3 +47,12 @@ def test_the_runs_replicated_now_and_an_unknown_run():
     assert replicated_runs(DAG) == ["a-sa-cv"]
     with pytest.raises(ValueError, match=r"\['a-sa-cv-s9'\], which are not plain runs.*choose from"):
         with_seeds(DAG, [3], ["a-sa-cv-s9"], init_from="sa-cv")
+
+
+def test_the_training_commands_seed_tag_argument():
+    from syn2real.train.setup import seed_of_tag
+
+    assert seed_of_tag("") is None and seed_of_tag("-s12") == 12  # None: train.seed
+    for bad in ("s2", "-s", "-s2x"):
+        with pytest.raises(argparse.ArgumentTypeError, match="a seed tag is '' or '-s<seed>'"):
+            seed_of_tag(bad)

@@ -114,11 +114,11 @@ def section(cls: type) -> type:
 
 
 # A run's or evaluation's seed tag: "" for the plain-named run (seed train.seed), "-s<seed>" for a seed
-# replicate (its folder
-# models/<ds>/<variant>-s<seed>, its metrics file <...>-<frames>-s<seed>.json). One dvc.yaml entry per stage
-# kind instantiates every (run, seed) listed in the dag tables (DVC cannot template a union of a list and a
-# product); `syn2real params seeds` writes the replicate entries.
-Tag = Annotated[Str, Field(pattern=r"^(-s[0-9]+)?$")]
+# replicate (its folder models/<ds>/<variant>-s<seed>, its metrics file <...>-<frames>-s<seed>.json). One
+# dvc.yaml entry per stage kind instantiates every (run, seed) listed in the dag tables (DVC cannot template a
+# union of a list and a product); `syn2real params seeds` writes the replicate entries.
+TAG_PATTERN = r"^(-s[0-9]+)?$"
+Tag = Annotated[Str, Field(pattern=TAG_PATTERN)]
 
 
 @section

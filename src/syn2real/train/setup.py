@@ -12,7 +12,7 @@ from typing import Any
 
 import torch
 
-from syn2real.config import load_params, default_params_path
+from syn2real.config import TAG_PATTERN, default_params_path, load_params, tag_seed
 from syn2real.errors import UserError
 from syn2real.io import tree_digest, write_text
 from syn2real.train import distributed, guard
@@ -42,9 +42,9 @@ def base_parser(prog: str, description: str) -> argparse.ArgumentParser:
 
 def seed_of_tag(tag: str) -> int | None:
     """`--seed-tag` value: '' -> None (train.seed), '-s<seed>' -> seed."""
-    if tag and not re.fullmatch(r"-s[0-9]+", tag):
+    if not re.match(TAG_PATTERN, tag):
         raise argparse.ArgumentTypeError(f"a seed tag is '' or '-s<seed>' (e.g. -s2), got {tag!r}")
-    return int(tag[2:]) if tag else None
+    return tag_seed(tag)
 
 
 def publish_curves(args: argparse.Namespace) -> None:
