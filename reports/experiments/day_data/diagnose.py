@@ -9,6 +9,8 @@ Two diagnostics on the nuScenes-like world (README.md section 4), no test image 
 - `supervised`: the same mono network (ResNet-18 + decoder, random init, 64x192) trained on the same daytime
   frames with the dense GT depth as a target (scale-invariant log loss), scored on the val split's daytime
   images as the day stage scores them. It bounds what this network can learn at this size.
+- `score`: the same val numbers for a trained day model's mono net; `oracle`: its AbsRel per condition on the
+  paired oracle frames.
 """
 
 from __future__ import annotations
@@ -96,6 +98,15 @@ def si_log_loss(pred: torch.Tensor, gt: torch.Tensor) -> torch.Tensor:
     return torch.sqrt((d ** 2).mean() - 0.85 * d.mean() ** 2 + 1e-12) + 0.1 * d.abs().mean()
 
 
+def val_day_loader(index: Path, data) -> tuple[pd.DataFrame, torch.utils.data.DataLoader]:
+    """The val split's daytime rows and their unaugmented frame-0 batches at network size."""
+    val, root = load_index(index, "val")
+    val = val[val["condition"] == "day"].reset_index(drop=True)
+    dataset = DepthDataset(val, root, height=data.height, width=data.width, num_scales=1, frame_ids=(0,),
+                           train=False)
+    return val, torch.utils.data.DataLoader(dataset, batch_size=16)
+
+
 def val_abs_rel(model, loader, cap: float) -> tuple[float, float]:
     """Mean raw and median-scaled AbsRel of the mono net over the loader (GT = the index's sparse LiDAR)."""
     raw, med = [], []
@@ -122,10 +133,7 @@ def run_supervised(args: argparse.Namespace) -> None:
     table, root = load_index(args.index, "train")
     day = table[table["condition"] == "day"].reset_index(drop=True)
     ds = DepthDataset.from_params(day, root, data, train=True, seed=0, frame_ids=(0,))
-    val, vroot = load_index(args.index, "val")
-    val = val[val["condition"] == "day"].reset_index(drop=True)
-    vloader = torch.utils.data.DataLoader(DepthDataset(val, vroot, height=data.height, width=data.width,
-                                                       num_scales=1, frame_ids=(0,), train=False), batch_size=16)
+    val, vloader = val_day_loader(args.index, data)
     model = build_model(params["model"], data.height, data.width, with_mono=True)
     net = torch.nn.ModuleList([model.mono_encoder, model.mono_depth])
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
@@ -154,10 +162,7 @@ def run_score(args: argparse.Namespace) -> None:
     """The val numbers of `supervised` for a trained day model's mono net (same scorer, same images)."""
     params = load_params(args.params)
     data = params["data"]
-    val, vroot = load_index(args.index, "val")
-    val = val[val["condition"] == "day"].reset_index(drop=True)
-    vloader = torch.utils.data.DataLoader(DepthDataset(val, vroot, height=data.height, width=data.width,
-                                                       num_scales=1, frame_ids=(0,), train=False), batch_size=16)
+    val, vloader = val_day_loader(args.index, data)
     model = load_weights_folder(args.weights, params["model"])
     raw, med = val_abs_rel(model, vloader, params["evaluate"].caps["nuscenes"])
     print(f"{args.weights}: mono net, {len(val)} val day images: raw AbsRel {raw:.4f}, median-scaled {med:.4f}")
