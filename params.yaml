@@ -383,6 +383,12 @@ evaluate:
 tables:
   bootstrap_resamples: 10000   # paired-bootstrap resamples: of the test images (significance.md), of
                                # seeds x test images (claims.md)
+  # What the bootstraps draw from the test set: scene (whole scenes with all their images, a cluster bootstrap)
+  # | image (single images). Default scene: the images of one scene are consecutive frames of one drive (24 in
+  # 2.2 s here), not independent; on 36 unseen embedded daytime scenes the scene bootstrap's standard error was
+  # 3.1-3.4x the image one's (reports/experiments/day_data/README.md, section 5), so image intervals are ~3x
+  # too narrow. image reproduces the intervals of runs before 2026-12-22.
+  bootstrap_unit: scene
 
 # Stage `calibration`: is the embedded world calibrated to the paper's *problem* (not to its results)? The
 # converged baseline's adverse / day error ratios (Table 1 and 2 Manydepth rows) and the SA model's

@@ -25,8 +25,8 @@ CONDITIONS = ["night"] * 6 + ["rain"] * 6
 def _tsv(root: Path, run: str, abs_rel, seed: int | None = None, conditions=CONDITIONS) -> None:
     """Per-image metrics of nuscenes-<run>-multi[-s<seed>] (RMSE = 10 x AbsRel)."""
     abs_rel = np.asarray(abs_rel, dtype=float)
-    frame = pd.DataFrame({"index": np.arange(abs_rel.size), "condition": conditions, "abs_rel": abs_rel,
-                          "rmse": 10 * abs_rel})
+    frame = pd.DataFrame({"index": np.arange(abs_rel.size), "scene": [f"s{i // 2}" for i in range(abs_rel.size)],
+                          "condition": conditions, "abs_rel": abs_rel, "rmse": 10 * abs_rel})
     path = root / "nuscenes" / f"nuscenes-{run}-multi{'' if seed is None else f'-s{seed}'}.tsv"
     path.parent.mkdir(parents=True, exist_ok=True)
     frame.to_csv(path, sep="\t", index=False)
@@ -201,7 +201,7 @@ def test_stage_writes_claims_with_the_summary(tmp_path):
     n = sum(len(claims.resolve(c)[0].conditions) for c in claims.CLAIMS)
     assert f"On AbsRel, the primary metric, {n} rows: 2 holds, 0 fails, 0 unresolved, {n - 2} not run" in md
     assert "2 of the AbsRel rows involve a model that did not converge" in md
-    assert "| SA+L_cv+RA+CR | rain | -0.8 % (against the claim) | - | - | 0 | 0 | **not run** | - | - |" in md
+    assert "| SA+L_cv+RA+CR | rain | -0.8 % (against the claim) | - | - | 0 | 0 / 0 | **not run** | - | - |" in md
     assert ("| table4 | L_cv lowers the error of SA | SA+L_cv | SA | night | +3.0 % | +0.1000 (+33.3 %) | "
             "[+0.1000, +0.1000] | 1 (1) | 6 | **holds** | - | UNCONVERGED: ours seed 1 |")  # train.seed 1 in md
     csv = pd.read_csv(tmp_path / "tables" / "claims.csv")
@@ -221,8 +221,20 @@ def test_a_shared_model_pairs_with_every_seed_of_the_replicated_run():
 
     day = {None: table([0.5, 0.5])}
     ours = {None: table([0.4, 0.4]), 2: table([0.3, 0.3]), 3: table([0.6, 0.6])}
-    seeds, diff, base = difference_matrix(ours, day, "night", "abs_rel", lambda c: (c,), "t")
+    seeds, diff, base, scenes = difference_matrix(ours, day, "night", "abs_rel", lambda c: (c,), "t")
+    assert scenes is None  # the image unit (the function's default) has no clusters
     assert seeds == [None, 2, 3]
     assert np.allclose(diff, [[0.1, 0.1], [0.2, 0.2], [-0.1, -0.1]]) and np.allclose(base, 0.5)
-    seeds, diff, _ = difference_matrix(day, ours, "night", "abs_rel", lambda c: (c,), "t")
+    seeds, diff, *_ = difference_matrix(day, ours, "night", "abs_rel", lambda c: (c,), "t")
     assert seeds == [None, 2, 3] and np.allclose(diff[:, 0], [-0.1, -0.2, 0.1])
+
+
+def test_seeds_needed_counts_scenes_with_the_scene_unit():
+    """Per-scene means enter the image term: 4 scenes of 10 images whose differences vary between scenes
+    only. Over 40 images the term is small enough for a few seeds to resolve the mean 0.022; over the 4
+    scenes it is not (var of the scene means / 4 > 0.022**2 / 1.96**2), whatever the seeds."""
+    per_scene = np.array([0.05, -0.01, 0.04, 0.0])
+    diff = np.stack([np.repeat(per_scene, 10) + 0.002 * k for k in range(3)])  # 3 seeds
+    scenes = np.repeat(["a", "b", "c", "d"], 10)
+    assert seeds_needed(diff, clusters=scenes) == "never at 4 scenes"
+    assert seeds_needed(diff).isdigit()

@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from syn2real.evaluation.aggregate import condition_groups
-from syn2real.report.significance import compare, comparisons, paired_bootstrap, render, significance_frame
+from syn2real.report.significance import (compare, comparisons, paired_bootstrap, render, resample_weights,
+                                          scene_labels, significance_frame)
 from syn2real.report.specs import TABLES
 from syn2real.stages import tables as tables_stage
 
@@ -17,8 +18,8 @@ PARAMS = str(Path(__file__).resolve().parents[1] / "params.yaml")
 
 
 def _per_image(root: Path, stem: str, abs_rel: np.ndarray, conditions: list[str], order=None) -> None:
-    frame = pd.DataFrame({"index": np.arange(len(abs_rel)), "condition": conditions, "abs_rel": abs_rel,
-                          "rmse": 10 * abs_rel})
+    frame = pd.DataFrame({"index": np.arange(len(abs_rel)), "scene": [f"s{i // 2}" for i in range(len(abs_rel))],
+                          "condition": conditions, "abs_rel": abs_rel, "rmse": 10 * abs_rel})
     if order is not None:
         frame = frame.iloc[order]
     path = root / "nuscenes" / f"{stem}.tsv"
@@ -97,6 +98,43 @@ def test_missing_runs_are_skipped_and_the_stage_writes_both_files(tmp_path):
     _per_image(tmp_path / "metrics", "nuscenes-sa-feat-multi", np.full(10, 0.2), conditions)
     tables_stage.write_tables(tmp_path / "metrics", tmp_path / "tables", (), "procedural", 1000)
     md = (tmp_path / "tables" / "significance.md").read_text()
-    assert "| table4 | SA+L_feat | SA | night | 5 | +0.1000 [+0.1000, +0.1000] ours better" in md
+    assert "| table4 | SA+L_feat | SA | night | 5 | 5 | +0.1000 [+0.1000, +0.1000] ours better" in md
     csv = pd.read_csv(tmp_path / "tables" / "significance.csv")
     assert set(csv["condition"]) == {"night", "rain"} and (csv["abs_rel_verdict"] == "ours better").all()
+
+
+def test_scene_weights_draw_whole_scenes_and_singleton_scenes_are_the_image_bootstrap():
+    scenes = np.repeat(["a", "b", "c"], [2, 3, 5])
+    w = resample_weights(np.random.default_rng(0), scenes, 10, 500)
+    assert w.shape == (500, 10)
+    for block in (slice(0, 2), slice(2, 5), slice(5, 10)):  # one count per scene, shared by its images
+        assert (w[:, block] == w[:, block][:, :1]).all()
+    assert (w[:, [0, 2, 5]].sum(1) == 3).all()  # three scenes drawn per resample
+    plain = resample_weights(np.random.default_rng(0), None, 10, 500)
+    assert (plain.sum(1) == 10).all()
+    assert np.array_equal(plain, resample_weights(np.random.default_rng(0), np.arange(10), 10, 500))
+    x = np.linspace(0.1, 0.5, 10)
+    assert paired_bootstrap(x, x + 0.05, 400) == paired_bootstrap(x, x + 0.05, 400, clusters=np.arange(10))
+
+
+def test_scene_bootstrap_matches_the_normal_approximation_over_scene_means():
+    """20 scenes of 12 identical images: the images carry no more information than the scenes, so the
+    interval's half-width is 1.96 sd(scene means) / sqrt(20), not / sqrt(240) as the image bootstrap says."""
+    rng = np.random.default_rng(3)
+    per_scene = rng.normal(0.02, 0.05, 20)
+    diff = np.repeat(per_scene, 12)
+    scenes = np.repeat(np.arange(20), 12)
+    _, low, high = paired_bootstrap(np.zeros(240), diff, 10_000, clusters=scenes)
+    half = 1.96 * per_scene.std(ddof=1) / np.sqrt(20)
+    assert (high - low) / 2 == pytest.approx(half, rel=0.12)
+    _, low_i, high_i = paired_bootstrap(np.zeros(240), diff, 10_000)
+    assert (high - low) / (high_i - low_i) == pytest.approx(np.sqrt(12), rel=0.15)
+
+
+def test_scene_labels_name_the_fix_when_the_scene_column_is_missing():
+    joined = pd.DataFrame({"index": [0, 1], "scene_ours": ["a", "b"]})
+    assert list(scene_labels(joined, "scene")) == ["a", "b"] and scene_labels(joined, "image") is None
+    with pytest.raises(ValueError, match="bootstrap_unit: image"):
+        scene_labels(joined.drop(columns="scene_ours"), "scene")
+    with pytest.raises(ValueError, match="unknown bootstrap unit"):
+        scene_labels(joined, "frame")

@@ -501,6 +501,7 @@ class EvaluateParams:
 @section
 class TablesParams:
     bootstrap_resamples: Annotated[Int, Field(ge=100)]
+    bootstrap_unit: Literal["scene", "image"]
 
 
 @section

@@ -9,8 +9,9 @@ Two diagnostics on the nuScenes-like world (README.md section 4), no test image 
 - `supervised`: the same mono network (ResNet-18 + decoder, random init, 64x192) trained on the same daytime
   frames with the dense GT depth as a target (scale-invariant log loss), scored on the val split's daytime
   images as the day stage scores them. It bounds what this network can learn at this size.
-- `score`: the same val numbers for a trained day model's mono net; `oracle`: its AbsRel per condition on the
-  paired oracle frames.
+- `score`: the same val numbers for a trained day model's mono net; `multi`: the day stage's own val check
+  (multi-frame) of a trained day model on any index's val split; `oracle`: the mono net's AbsRel per
+  condition on the paired oracle frames.
 """
 
 from __future__ import annotations
@@ -168,6 +169,17 @@ def run_score(args: argparse.Namespace) -> None:
     print(f"{args.weights}: mono net, {len(val)} val day images: raw AbsRel {raw:.4f}, median-scaled {med:.4f}")
 
 
+def run_multi(args: argparse.Namespace) -> None:
+    """The day stage's own val check (multi-frame, raw metric scale) of a trained day model on `--index`'s val."""
+    from syn2real.stages.train_day import day_validation
+
+    params = load_params(args.params)
+    model = load_weights_folder(args.weights, params["model"])
+    check = day_validation(argparse.Namespace(index=args.index, dataset="nuscenes"), params, model,
+                           torch.device("cpu"))
+    print(f"{args.weights}: multi-frame val AbsRel on {args.index}: {check.measure():.4f}")
+
+
 def run_oracle(args: argparse.Namespace) -> None:
     """Mono-net AbsRel per condition on the paired oracle (the same frames rendered in every condition)."""
     from syn2real.data.frames import read_rgb, resize
@@ -193,7 +205,7 @@ def run_oracle(args: argparse.Namespace) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=("photometric", "supervised", "score", "oracle"))
+    ap.add_argument("mode", choices=("photometric", "supervised", "score", "multi", "oracle"))
     ap.add_argument("--index", type=Path)
     ap.add_argument("--raw", type=Path, help="oracle: the raw world folder (oracle.csv)")
     ap.add_argument("--params", type=Path, default=Path("params.yaml"))
@@ -207,7 +219,8 @@ def main() -> None:
     ap.add_argument("--batch-size", type=int, default=8)
     ap.add_argument("--lr", type=float, default=2e-4)
     args = ap.parse_args()
-    {"photometric": run_photometric, "supervised": run_supervised, "score": run_score, "oracle": run_oracle}[args.mode](args)
+    {"photometric": run_photometric, "supervised": run_supervised, "score": run_score, "multi": run_multi,
+     "oracle": run_oracle}[args.mode](args)
 
 
 if __name__ == "__main__":

@@ -22,21 +22,23 @@ Signs: our difference is baseline - ours (positive: ours has the lower error), t
 relative quantity on its published per-condition means, (baseline - ours) / baseline.
 
 Interval: a paired bootstrap over seeds and images together. Per resample, draw the seeds with replacement
-from those both runs were evaluated at, draw the images with replacement (one draw, shared by both runs and by
-every drawn seed; images are paired by ``index``), and take the mean of baseline - ours over the drawn
-(seed, image) pairs; the 95 % interval is the 2.5 / 97.5 percentiles. With one seed this is exactly the image
-bootstrap of `significance.paired_bootstrap` (same draws, same numbers).
+from those both runs were evaluated at, draw the test images with replacement (one draw, shared by both runs
+and by every drawn seed; images are paired by ``index``), and take the mean of baseline - ours over the drawn
+(seed, image) pairs; the 95 % interval is the 2.5 / 97.5 percentiles. The images are drawn as params
+`tables.bootstrap_unit` says: ``scene`` (default) draws whole scenes, ``image`` single images (see
+`significance`: the frames of one scene are not independent). With one seed this is exactly
+`significance.paired_bootstrap` (same draws, same numbers).
 
 Verdict: "holds" when the whole interval is on the claim's side (above 0 for "ours lower", below 0 for "ours
 higher"), "fails" when it is wholly on the other side, "unresolved" when it contains 0, "not run" without the
 per-image metrics of both runs.
 
 Seeds needed (unresolved rows): with d our difference, s2_seed the sample variance of the per-seed mean
-differences, s2_img the within-seed sample variance of the per-image differences (mean over seeds) and N the
-images, the normal approximation of the interval's half-width at n seeds is 1.96 * sqrt(s2_seed / n +
-s2_img / N); it falls below |d| for n > s2_seed / (d**2 / 1.96**2 - s2_img / N). The image term does not
-shrink with more seeds (the test images stay the same), so where d**2 / 1.96**2 <= s2_img / N no number of
-seeds suffices. One seed gives no s2_seed: "n/a (one seed)".
+differences, s2_img the within-seed sample variance of the per-unit differences (per image, or per scene mean
+with the scene unit; mean over seeds) and N the units, the normal approximation of the interval's half-width
+at n seeds is 1.96 * sqrt(s2_seed / n + s2_img / N); it falls below |d| for n > s2_seed / (d**2 / 1.96**2 -
+s2_img / N). The image term does not shrink with more seeds (the test images stay the same), so where
+d**2 / 1.96**2 <= s2_img / N no number of seeds suffices. One seed gives no s2_seed: "n/a (one seed)".
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ import pandas as pd
 
 from syn2real.report import convergence
 from syn2real.report.published import published_value
+from syn2real.report.significance import resample_weights, scene_labels, weighted_means
 from syn2real.report.specs import TABLES, RowSpec, TableSpec
 from syn2real.report.tables import metrics_file
 
@@ -139,7 +142,8 @@ def shared_model_at_every_seed(tables: SeedTables) -> SeedTables:
 
 
 def difference_matrix(ours: SeedTables, base: SeedTables, condition: str, metric: str, groups: Groups,
-                      what: str) -> tuple[list[int | None], np.ndarray, np.ndarray] | None:
+                      what: str, unit: str = "image"
+                      ) -> tuple[list[int | None], np.ndarray, np.ndarray, np.ndarray | None] | None:
     """Per seed and image, baseline - ours, for the images of one condition group.
 
     Args:
@@ -147,38 +151,41 @@ def difference_matrix(ours: SeedTables, base: SeedTables, condition: str, metric
         condition: condition group; `groups` maps an image's condition label to its groups.
         metric: per-image column, e.g. ``abs_rel``.
         what: names the comparison in errors.
+        unit: ``scene`` also returns each image's scene (the bootstrap's clusters), ``image`` None for them.
 
     Returns:
-        ``(seeds, diff, baseline)``: the seeds both runs have (a run that is not replicated counts as
-        the same model at every seed), ``diff[s, i]`` = baseline - ours of image i
-        (index order, the same images at every seed) at seed s, (S, N), and the baseline's values, (S, N);
-        None when no seed is common or no image is in the condition.
+        ``(seeds, diff, baseline, clusters)``: the seeds both runs have (a run that is not replicated counts
+        as the same model at every seed), ``diff[s, i]`` = baseline - ours of image i
+        (index order, the same images at every seed) at seed s, (S, N), the baseline's values, (S, N), and
+        the images' scenes, (N,) or None; None when no seed is common or no image is in the condition.
     """
     ours, base = shared_model_at_every_seed(ours), shared_model_at_every_seed(base)
     replicated = base if isinstance(ours, _EverySeed) else ours
     seeds = [s for s in replicated if s in ours and s in base]
-    diffs, bases, index = [], [], None
+    diffs, bases, index, clusters = [], [], None, None
     for seed in seeds:
         joined = _paired(ours[seed], base[seed], f"{what}, seed {'train.seed' if seed is None else seed}")
         part = joined[[condition in groups(c) for c in joined["condition_ours"]]]
         if index is None:
-            index = part["index"].to_numpy()
+            index, clusters = part["index"].to_numpy(), scene_labels(part, unit)
         elif not np.array_equal(index, part["index"].to_numpy()):
             raise ValueError(f"{what}: the seeds were evaluated on different {condition} images")
         bases.append(part[f"{metric}_base"].to_numpy(np.float64))
         diffs.append(bases[-1] - part[f"{metric}_ours"].to_numpy(np.float64))
     if not seeds or index.size == 0:
         return None
-    return seeds, np.stack(diffs), np.stack(bases)
+    return seeds, np.stack(diffs), np.stack(bases), clusters
 
 
-def seed_image_bootstrap(diff: np.ndarray, resamples: int = RESAMPLES, seed: int = 0) -> tuple[float, float, float]:
+def seed_image_bootstrap(diff: np.ndarray, resamples: int = RESAMPLES, seed: int = 0,
+                         clusters: np.ndarray | None = None) -> tuple[float, float, float]:
     """Mean of ``diff`` and its 95 % percentile interval, resampling seeds and images together.
 
     Args:
         diff: baseline - ours, (S seeds, N images), images paired across seeds.
         resamples: bootstrap resamples.
         seed: resampling seed (the result is deterministic).
+        clusters: (N,) scene of each image to draw whole scenes; None draws images.
 
     Returns:
         ``(mean, low, high)``; with S = 1 exactly `significance.paired_bootstrap` of the one row.
@@ -189,34 +196,45 @@ def seed_image_bootstrap(diff: np.ndarray, resamples: int = RESAMPLES, seed: int
     n_seeds, n_images = diff.shape
     rng = np.random.default_rng(seed)
     # Images first, drawn as paired_bootstrap draws them, so one seed reproduces significance.md exactly.
-    images = rng.integers(0, n_images, size=(resamples, n_images))
+    images = resample_weights(rng, clusters, n_images, resamples)         # (R, N): times each image is drawn
     seeds = rng.integers(0, n_seeds, size=(resamples, n_seeds))
     weights = (seeds[:, :, None] == np.arange(n_seeds)).sum(1) / n_seeds  # (R, S): share of each seed drawn
-    per_image = weights @ diff                                             # (R, N): mean over the drawn seeds
-    stats = np.take_along_axis(per_image, images, axis=1).mean(1)          # mean over the drawn images
+    per_image = weights @ diff if n_seeds > 1 else diff[0]                 # mean over the drawn seeds
+    stats = weighted_means(images, per_image)                              # mean over the drawn images
     low, high = np.percentile(stats, [2.5, 97.5])
     return float(diff.mean()), float(low), float(high)
 
 
-def seeds_needed(diff: np.ndarray, z: float = Z95) -> str:
+def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None = None) -> str:
     """Seeds at which the interval's half-width would fall below |difference| (module docstring's formula).
 
     Args:
         diff: baseline - ours, (S seeds, N images).
         z: normal quantile of the interval.
+        clusters: (N,) scene of each image: the image term then uses the per-scene mean differences.
 
     Returns:
-        A count (at least one more seed than now), ``"n/a (one seed)"`` or ``"never at N images"``.
+        A count (at least one more seed than now), ``"n/a (one seed)"`` or ``"never at N images"``
+        (``scenes`` with `clusters`).
     """
-    n_seeds, n_images = diff.shape
+    n_seeds = diff.shape[0]
     if n_seeds < 2:
         return "n/a (one seed)"
+    units, noun = (diff, "images") if clusters is None else (_cluster_means(diff, clusters), "scenes")
+    n_units = units.shape[1]
     s2_seed = float(diff.mean(1).var(ddof=1))
-    s2_img = float(diff.var(axis=1, ddof=1).mean()) if n_images > 1 else 0.0
-    room = float(diff.mean()) ** 2 / z ** 2 - s2_img / n_images
+    s2_img = float(units.var(axis=1, ddof=1).mean()) if n_units > 1 else 0.0
+    room = float(diff.mean()) ** 2 / z ** 2 - s2_img / n_units
     if room <= 0:
-        return f"never at {n_images} images"
+        return f"never at {n_units} {noun}"
     return str(max(math.floor(s2_seed / room) + 1, n_seeds + 1))
+
+
+def _cluster_means(diff: np.ndarray, clusters: np.ndarray) -> np.ndarray:
+    """(S, K): per seed, the mean of `diff` (S, N) over the images of each of the K clusters."""
+    _, member = np.unique(np.asarray(clusters), return_inverse=True)
+    sums = np.stack([np.bincount(member, weights=row) for row in diff])
+    return sums / np.bincount(member)
 
 
 def verdict(low: float, high: float, lower: bool = True) -> str:
@@ -258,23 +276,27 @@ def flag_text(status: Mapping[str, Mapping[int | None, str]], train_seed: int) -
     return ""
 
 
-def measure(diff: np.ndarray, baseline: np.ndarray, lower: bool, resamples: int) -> dict:
-    """Our difference (absolute and relative), its interval, the verdict and the seeds needed."""
-    mean, low, high = seed_image_bootstrap(diff, resamples)
+def measure(diff: np.ndarray, baseline: np.ndarray, lower: bool, resamples: int,
+            clusters: np.ndarray | None = None) -> dict:
+    """Our difference (absolute and relative), its interval, the verdict and the seeds needed
+    (`clusters`: the images' scenes for the scene bootstrap, None for the image one)."""
+    mean, low, high = seed_image_bootstrap(diff, resamples, clusters=clusters)
     judged = verdict(low, high, lower)
     base_mean = float(baseline.mean())
     return {"our_diff": mean, "our_diff_pct": 100.0 * mean / base_mean if base_mean else math.nan,
             "ci_low": low, "ci_high": high, "n_seeds": diff.shape[0], "n_images": diff.shape[1],
-            "verdict": judged, "seeds_needed": seeds_needed(diff) if judged == UNRESOLVED else ""}
+            "n_scenes": diff.shape[1] if clusters is None else len(set(clusters)),
+            "verdict": judged, "seeds_needed": seeds_needed(diff, clusters=clusters) if judged == UNRESOLVED else ""}
 
 
 def _not_measured() -> dict:
     return {"our_diff": math.nan, "our_diff_pct": math.nan, "ci_low": math.nan, "ci_high": math.nan,
-            "n_seeds": 0, "n_images": 0, "verdict": NOT_RUN, "seeds_needed": ""}
+            "n_seeds": 0, "n_images": 0, "n_scenes": 0, "verdict": NOT_RUN, "seeds_needed": ""}
 
 
 def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: Sequence[int | None],
-                  resamples: int = RESAMPLES, models_dir: Path | None = None, train_seed: int = 0) -> list[dict]:
+                  resamples: int = RESAMPLES, models_dir: Path | None = None, train_seed: int = 0,
+                  unit: str = "scene") -> list[dict]:
     """The claim judged per condition of its table and per metric (`METRICS`).
 
     Args:
@@ -285,6 +307,7 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
         resamples: bootstrap resamples.
         models_dir: folder of the runs' train.json (None: convergence unknown).
         train_seed: params train.seed, the name of seed None in the output.
+        unit: what the bootstrap draws, ``scene`` or ``image`` (params tables.bootstrap_unit).
 
     Returns:
         One record per (condition, metric); verdict "not run" where either run lacks per-image metrics.
@@ -298,12 +321,12 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
     records = []
     for cond in spec.conditions:
         for metric in METRICS:
-            found = difference_matrix(a, b, cond, metric, groups, what)
+            found = difference_matrix(a, b, cond, metric, groups, what, unit)
             paper = paper_difference(spec, ours, base, cond, metric)
             rec = {"table": spec.name, "claim": claim.text, "ours": ours.label, "baseline": base.label,
                    "condition": cond, "metric": metric, "paper_side": "ours lower" if claim.lower else "ours higher",
                    "paper_diff_pct": paper, "paper_agrees": None if paper is None else (paper > 0) == claim.lower}
-            rec.update(_not_measured() if found is None else measure(found[1], found[2], claim.lower, resamples))
+            rec.update(_not_measured() if found is None else measure(*found[1:3], claim.lower, resamples, found[3]))
             rec.update({"seeds": _seed_names(found[0], train_seed) if found else "",
                         "ours_convergence": convergence.combine(status["ours"].values()),
                         "baseline_convergence": convergence.combine(status["baseline"].values()),
@@ -314,11 +337,11 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
 
 def claims_frame(metrics_dir: Path, groups: Groups, replicate_seeds: Sequence[int] = (),
                  resamples: int = RESAMPLES, models_dir: Path | None = None, train_seed: int = 0,
-                 claims: Sequence[PaperClaim] = CLAIMS) -> pd.DataFrame:
+                 unit: str = "scene", claims: Sequence[PaperClaim] = CLAIMS) -> pd.DataFrame:
     """Every claim as one frame: the plain-named runs (train.seed) and their ``-s<seed>`` replicates."""
     seeds: list[int | None] = [None, *replicate_seeds]
     return pd.DataFrame.from_records([rec for claim in claims for rec in claim_records(
-        claim, metrics_dir, groups, seeds, resamples, models_dir, train_seed)])
+        claim, metrics_dir, groups, seeds, resamples, models_dir, train_seed, unit)])
 
 
 def _counts(frame: pd.DataFrame, metric: str) -> str:
@@ -341,7 +364,7 @@ def summary(frame: pd.DataFrame) -> str:
             f"{unconverged} of the AbsRel rows involve a model that did not converge (flag UNCONVERGED: read them "
             f"as a statement about that training run, not the method) and {unknown} have unknown convergence. "
             f"The intervals use up to {most} seed(s); {one} AbsRel row(s) rest on one seed, where the interval is "
-            "the image bootstrap alone (test-image noise, not training noise).")
+            "the test-set bootstrap alone (test-image noise, not training noise).")
 
 
 def _number(value: float, digits: int, pct: bool = False) -> str:
@@ -358,17 +381,20 @@ def _md_row(r: Mapping) -> str:
     ours = "-" if r["verdict"] == NOT_RUN else f"{_number(r['our_diff'], d)} ({_number(r['our_diff_pct'], d, True)})"
     ci = "-" if r["verdict"] == NOT_RUN else f"[{_number(r['ci_low'], d)}, {_number(r['ci_high'], d)}]"
     cells = [r["table"], r["claim"], r["ours"], r["baseline"], r["condition"], paper, ours, ci,
-             f"{r['n_seeds']} ({r['seeds']})" if r["seeds"] else "0", str(r["n_images"]), f"**{r['verdict']}**",
+             f"{r['n_seeds']} ({r['seeds']})" if r["seeds"] else "0", f"{r['n_images']} / {r['n_scenes']}",
+             f"**{r['verdict']}**",
              r["seeds_needed"] or "-", r["flag"] or "-"]
     return "| " + " | ".join(cells) + " |"
 
 
 MD_HEADER = ("| Table | Claim | Ours | Baseline | Condition | Paper's Δ | Our Δ (rel.) | 95 % interval | Seeds | "
-             "Images | Verdict | Seeds needed | Flag |")
+             "Images / scenes | Verdict | Seeds needed | Flag |")
 
 
-def how_to_read(resamples: int) -> list[str]:
+def how_to_read(resamples: int, unit: str = "scene") -> list[str]:
     """The reading guide under the summary: signs, interval, verdict, seeds needed."""
+    drawn = ("whole test scenes with replacement (every image of a drawn scene; the frames of one scene are "
+             "not independent)" if unit == "scene" else "the images with replacement")
     return [
         "How to read it:", "",
         "- **Δ = baseline - ours**, so positive means ours has the lower error; *rel.* divides by the baseline's "
@@ -376,29 +402,31 @@ def how_to_read(resamples: int) -> list[str]:
         "datasets, (baseline - ours) / baseline; \"(against the claim)\" marks a condition where the paper's own "
         "numbers go the other way. Raw metric scale.",
         f"- **95 % interval**: paired bootstrap over seeds and test images together, {resamples} resamples "
-        "(seed 0). Each resample draws the seeds with replacement from those both runs were evaluated at, and the "
-        "images with replacement (one draw shared by both runs and every drawn seed, images paired by `index`), "
-        "and takes the mean of baseline - ours over the drawn (seed, image) pairs. With one seed it reduces to "
-        "the image bootstrap of significance.md (same numbers): it then measures test-image noise only, not "
-        "training noise.",
+        "(seed 0). Each resample draws the seeds with replacement from those both runs were evaluated at, and "
+        f"{drawn} (one draw shared by both runs and every drawn seed, images paired by `index`; params "
+        "`tables.bootstrap_unit`), and takes the mean of baseline - ours over the drawn (seed, image) pairs. With "
+        "one seed it reduces to the bootstrap of significance.md (same numbers): it then measures test-image "
+        "noise only, not training noise.",
         "- **Verdict**: *holds* when the whole interval is on the claim's side (every claim says ours has the "
         "lower error, except \"L_feat raises the error of SA\"), *fails* when it is wholly on the other side, "
         "*unresolved* when it contains 0, *not run* without both runs' per-image metrics.",
         "- **Seeds needed** (unresolved rows): the smallest n with 1.96 * sqrt(s2_seed / n + s2_img / N) < |Δ|, "
         "i.e. n > s2_seed / (Δ² / 1.96² - s2_img / N), where s2_seed is the sample variance of the per-seed "
-        "mean differences, s2_img the within-seed variance of the per-image differences (mean over seeds) and N "
-        "the images now; at least one more seed than now. The image term does not shrink with seeds (the test "
-        "images stay the same): where Δ² / 1.96² <= s2_img / N it says \"never at N images\" (more test images "
-        "needed). One seed has no between-seed variance: \"n/a (one seed)\".",
+        "mean differences, s2_img the within-seed variance of the per-image (scene unit: per-scene mean) "
+        "differences (mean over seeds) and N the images (scenes) now; at least one more seed than now. The "
+        "image term does not shrink with seeds (the test images stay the same): where Δ² / 1.96² <= s2_img / N "
+        "it says \"never at N images\" (or scenes: more test data needed). One seed has no between-seed "
+        "variance: \"n/a (one seed)\".",
         "- **Flag**: UNCONVERGED names the model and seeds whose train.json has `convergence.converged` false; "
         "\"convergence unknown\" where train.json or the key is missing.",
         "- Table 4 pairs: each step vs the row it builds on, except SA+L_cv vs SA (L_feat and L_cv are "
         "alternatives), plus the overall SA+L_cv+RA+CR+L_KL vs SA.", ""]
 
 
-def render(frame: pd.DataFrame, resamples: int = RESAMPLES) -> dict[str, str]:
+def render(frame: pd.DataFrame, resamples: int = RESAMPLES, unit: str = "scene") -> dict[str, str]:
     """``{"md": ..., "csv": ...}``: the summary, the reading guide, then one table per metric."""
-    lines = ["# Claims of the paper: holds, fails or unresolved", "", summary(frame), "", *how_to_read(resamples)]
+    lines = ["# Claims of the paper: holds, fails or unresolved", "", summary(frame), "",
+             *how_to_read(resamples, unit)]
     for metric in METRICS:
         sub = frame[frame["metric"] == metric]
         lines += [f"## {HEADERS[metric]}{' (primary)' if metric == 'abs_rel' else ''}", "", MD_HEADER,

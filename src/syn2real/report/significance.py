@@ -8,6 +8,12 @@ mean of ``baseline - ours`` (positive = ours is better) with its 95 % percentile
 contains 0 says the two runs are not distinguishable on this test set. It measures the test images' sampling
 noise only, not training noise: two trainings that differ only in float rounding can land further apart
 than these intervals (README "Results"); seed replicates (`syn2real params seeds`) measure that.
+
+The resampled unit is params `tables.bootstrap_unit`: ``scene`` (default) draws whole scenes with replacement
+(a cluster bootstrap: every image of a drawn scene, as often as the scene is drawn), ``image`` draws images.
+The images of one scene are consecutive frames of one drive, so they are not independent: on 36 unseen
+daytime scenes of the embedded world the scene bootstrap's standard error is 3.1-3.4x the image bootstrap's
+(reports/experiments/day_data/README.md, section 5), i.e. the image unit overstates the test set's precision.
 """
 
 from __future__ import annotations
@@ -27,15 +33,43 @@ METRICS = ("abs_rel", "rmse")
 HEADERS = {"abs_rel": "ΔAbsRel", "rmse": "ΔRMSE (m)"}
 
 
+def resample_weights(rng: np.random.Generator, clusters: np.ndarray | None, n: int,
+                     resamples: int) -> np.ndarray:
+    """How often each of n images enters each bootstrap resample, (R, n).
+
+    Args:
+        rng: the resampling generator (draws R x K cluster indices).
+        clusters: (n,) cluster label of each image (e.g. its scene); the K distinct labels are drawn with
+            replacement and an image counts once per draw of its cluster. None: every image is its own
+            cluster (the plain image bootstrap).
+        n: number of images.
+        resamples: R.
+    """
+    labels = np.arange(n) if clusters is None else np.asarray(clusters)
+    if labels.shape != (n,):
+        raise ValueError(f"need one cluster label per image ({n}), got shape {labels.shape}")
+    _, member = np.unique(labels, return_inverse=True)
+    k = int(member.max()) + 1
+    draws = rng.integers(0, k, size=(resamples, k)) + k * np.arange(resamples)[:, None]
+    counts = np.bincount(draws.ravel(), minlength=resamples * k).reshape(resamples, k)
+    return counts[:, member].astype(np.float64)
+
+
+def weighted_means(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Per resample, the weighted mean of `values` (R, n) or (n,) under `weights` (R, n)."""
+    return (weights * values).sum(1) / weights.sum(1)
+
+
 def paired_bootstrap(ours: np.ndarray, baseline: np.ndarray, resamples: int = RESAMPLES,
-                     seed: int = 0) -> tuple[float, float, float]:
+                     seed: int = 0, clusters: np.ndarray | None = None) -> tuple[float, float, float]:
     """Mean of ``baseline - ours`` over images and its 95 % percentile bootstrap interval.
 
     Args:
         ours: per-image values, (N,).
         baseline: per-image values of the same images in the same order, (N,).
-        resamples: bootstrap resamples of the N images.
+        resamples: bootstrap resamples.
         seed: resampling seed (the result is deterministic).
+        clusters: (N,) scene of each image to resample scenes (`resample_weights`); None resamples images.
 
     Returns:
         ``(mean, low, high)``.
@@ -43,9 +77,23 @@ def paired_bootstrap(ours: np.ndarray, baseline: np.ndarray, resamples: int = RE
     diff = np.asarray(baseline, dtype=np.float64) - np.asarray(ours, dtype=np.float64)
     if diff.ndim != 1 or diff.size == 0:
         raise ValueError(f"need two equally long, non-empty per-image series, got shape {diff.shape}")
-    picks = np.random.default_rng(seed).integers(0, diff.size, size=(resamples, diff.size))
-    low, high = np.percentile(diff[picks].mean(1), [2.5, 97.5])
+    weights = resample_weights(np.random.default_rng(seed), clusters, diff.size, resamples)
+    low, high = np.percentile(weighted_means(weights, diff), [2.5, 97.5])
     return float(diff.mean()), float(low), float(high)
+
+
+def scene_labels(joined: pd.DataFrame, unit: str) -> np.ndarray | None:
+    """The clusters `unit` resamples for the joined per-image rows: their scenes (``scene`` unit; the rows
+    must carry the evaluate stage's ``scene`` column) or None (``image`` unit)."""
+    if unit == "image":
+        return None
+    if unit != "scene":
+        raise ValueError(f"unknown bootstrap unit {unit!r}: use 'scene' or 'image'")
+    column = "scene_ours" if "scene_ours" in joined else "scene"
+    if column not in joined:
+        raise ValueError("the per-image metrics have no 'scene' column (evaluated before it existed?): rerun "
+                         "`dvc repro evaluate`, or set tables.bootstrap_unit: image")
+    return joined[column].astype(str).to_numpy()
 
 
 def comparisons(tables: Sequence[TableSpec] = TABLES) -> list[tuple[TableSpec, RowSpec, RowSpec]]:
@@ -74,10 +122,10 @@ def _verdict(low: float, high: float) -> str:
 
 
 def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path,
-            groups: Callable[[str], Iterable[str]], resamples: int = RESAMPLES) -> list[dict]:
+            groups: Callable[[str], Iterable[str]], resamples: int = RESAMPLES, unit: str = "scene") -> list[dict]:
     """One record per condition of the table (empty when either run has no per-image file), on the
     plain-named runs of train.seed; `groups` maps an image's condition label to its groups (md4all's
-    overlapping groups on real data).
+    overlapping groups on real data); `unit`: what the bootstrap resamples (``scene`` | ``image``).
     """
     a, b = _per_image(metrics_dir, spec.test, ours), _per_image(metrics_dir, spec.test, base)
     if a is None or b is None:
@@ -90,11 +138,13 @@ def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path,
         part = joined[[cond in groups(c) for c in joined["condition_ours"]]]
         if part.empty:
             continue
+        clusters = scene_labels(part, unit)
         rec = {"table": spec.name, "test": spec.test, "ours": ours.label, "baseline": base.label,
-               "condition": cond, "images": len(part)}
+               "condition": cond, "images": len(part),
+               "scenes": part["scene_ours"].nunique() if "scene_ours" in part else None}
         for m in METRICS:
             mean, low, high = paired_bootstrap(part[f"{m}_ours"].to_numpy(), part[f"{m}_base"].to_numpy(),
-                                               resamples)
+                                               resamples, clusters=clusters)
             rec.update({f"{m}_diff": mean, f"{m}_low": low, f"{m}_high": high,
                         f"{m}_verdict": _verdict(low, high)})
         records.append(rec)
@@ -102,27 +152,28 @@ def compare(spec: TableSpec, ours: RowSpec, base: RowSpec, metrics_dir: Path,
 
 
 def significance_frame(metrics_dir: Path, groups: Callable[[str], Iterable[str]],
-                       resamples: int = RESAMPLES) -> pd.DataFrame:
+                       resamples: int = RESAMPLES, unit: str = "scene") -> pd.DataFrame:
     """Every comparison, on the plain-named runs (train.seed), as one frame."""
     records = [rec for spec, ours, base in comparisons()
-               for rec in compare(spec, ours, base, metrics_dir, groups, resamples)]
+               for rec in compare(spec, ours, base, metrics_dir, groups, resamples, unit)]
     return pd.DataFrame.from_records(records)
 
 
-def render(frame: pd.DataFrame, resamples: int = RESAMPLES) -> dict[str, str]:
-    """``{"md": ..., "csv": ...}``."""
+def render(frame: pd.DataFrame, resamples: int = RESAMPLES, unit: str = "scene") -> dict[str, str]:
+    """``{"md": ..., "csv": ...}``; `unit` names what the bootstrap resampled (``scene`` | ``image``)."""
+    drawn = "whole scenes (all their images)" if unit == "scene" else "the images"
     lines = ["# Paired differences between runs (bootstrap over the test images)", "",
              f"Per image, baseline minus ours (positive = ours is better), mean over images and its 95 % interval "
-             f"over {resamples} resamples of the images (seed 0). An interval containing 0: not distinguishable "
+             f"over {resamples} resamples of {drawn} (seed 0). An interval containing 0: not distinguishable "
              "on this test set. Raw metric scale. This is test-image sampling noise only, not training noise "
              "(seeds): a narrow interval says the two trained models differ, not that the method would.", "",
-             "| Table | Ours | Baseline | Condition | Images | " + " | ".join(HEADERS[m] for m in METRICS) + " |",
-             "|---|---|---|---|---|" + "---|" * len(METRICS)]
+             "| Table | Ours | Baseline | Condition | Images | Scenes | " + " | ".join(HEADERS[m] for m in METRICS)
+             + " |", "|---|---|---|---|---|---|" + "---|" * len(METRICS)]
     for r in frame.to_dict("records"):
         cells = [f"{r[f'{m}_diff']:+.4f} [{r[f'{m}_low']:+.4f}, {r[f'{m}_high']:+.4f}] {r[f'{m}_verdict']}"
                  for m in METRICS]
         lines.append(f"| {r['table']} | {r['ours']} | {r['baseline']} | {r['condition']} | {r['images']} | "
-                     + " | ".join(cells) + " |")
+                     f"{r['scenes']} | " + " | ".join(cells) + " |")
     if frame.empty:
         lines.append("\nNo pair of runs with per-image metrics was found.")
     buf = io.StringIO()
