@@ -47,12 +47,10 @@ def main() -> None:
     a, scenes = per_image_abs_rel(args.index, *args.a)
     b, _ = per_image_abs_rel(args.index, *args.b)
     for name, x in (("a", a), ("b", b), ("a - b (paired)", a - b)):
-        se = {}
-        for unit, clusters in (("image", None), ("scene", scenes)):
-            w = resample_weights(np.random.default_rng(0), clusters, x.size, args.resamples)
-            stats = weighted_means(w, x)
-            se[unit] = stats.std()
-        low, high = np.percentile(stats, [2.5, 97.5])
+        stats = {unit: weighted_means(resample_weights(np.random.default_rng(0), clusters, x.size, args.resamples), x)
+                 for unit, clusters in (("image", None), ("scene", scenes))}
+        se = {unit: s.std() for unit, s in stats.items()}
+        low, high = np.percentile(stats["scene"], [2.5, 97.5])
         print(f"{name}: mean {x.mean():.4f}; SE image bootstrap {se['image']:.4f}, scene bootstrap "
               f"{se['scene']:.4f} (x{se['scene'] / se['image']:.1f}); 95% scene CI [{low:.4f}, {high:.4f}]")
 

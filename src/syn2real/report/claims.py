@@ -326,7 +326,11 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
             rec = {"table": spec.name, "claim": claim.text, "ours": ours.label, "baseline": base.label,
                    "condition": cond, "metric": metric, "paper_side": "ours lower" if claim.lower else "ours higher",
                    "paper_diff_pct": paper, "paper_agrees": None if paper is None else (paper > 0) == claim.lower}
-            rec.update(_not_measured() if found is None else measure(*found[1:3], claim.lower, resamples, found[3]))
+            if found is None:
+                rec.update(_not_measured())
+            else:
+                _, diff, baseline, scenes = found
+                rec.update(measure(diff, baseline, claim.lower, resamples, scenes))
             rec.update({"seeds": _seed_names(found[0], train_seed) if found else "",
                         "ours_convergence": convergence.combine(status["ours"].values()),
                         "baseline_convergence": convergence.combine(status["baseline"].values()),
