@@ -150,10 +150,11 @@ world:
   presets:                     # one entry per dataset preset (names as in dag.datasets)
     nuscenes:                  # nuScenes-like: Boston/Singapore-style boulevard, day / rain / night
       style: boulevard         # town style: boulevard | terrace | highway
-      # 80 scenes x 26 frames (24 samples each): with split.fractions below the test split holds 18 day,
-      # 9 night and 9 rain scenes (432 / 216 / 216 images), val 4 / 2 / 2 scenes (96 / 48 / 48), train
-      # 18 / 9 / 9 scenes. 26 frames = 2.2 s at 12 Hz.
-      scenes: 80               # number of driving sequences
+      # 120 scenes x 26 frames (24 samples each): with split.fractions below the test split holds 26 day,
+      # 13 night and 13 rain scenes (624 / 312 / 312 images), val 16 / 8 / 8 scenes (384 / 192 / 192), train
+      # 18 / 9 / 9 scenes. 26 frames = 2.2 s at 12 Hz. Val has 16 day scenes because 4 could not steer a
+      # choice (reports/experiments/day_data/README.md, section 5: they picked the worse camera rate).
+      scenes: 120              # number of driving sequences
       frames_per_scene: 26     # frames per sequence (context frames included: the first and last are never samples)
       height: 128              # rendered image height (px)
       width: 384               # rendered image width (px)
@@ -207,7 +208,7 @@ split:
   seed: 0                      # seed for assigning scenes to splits
   min_speed_mps: 0.5           # md4all static-frame rule: drop train frames slower than this to their neighbours
   fractions:                   # share of scenes per split (per dataset; 0 => split is written empty)
-    nuscenes: {train: 0.45, val: 0.10, test: 0.45}   # val: every choice; test: every number of the tables
+    nuscenes: {train: 0.30, val: 0.27, test: 0.43}   # val: every choice; test: every number of the tables
     robotcar: {train: 0.45, val: 0.10, test: 0.45}
     drivingstereo: {train: 0.0, val: 0.0, test: 1.0}
 

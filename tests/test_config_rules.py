@@ -46,8 +46,8 @@ RULES = [
     (["dag.train_datasets=[]"], "params key 'dag.train_datasets' = [] must not be empty"),
     (["dag.datasets=[]"], "params key 'dag.datasets' = [] must not be empty"),
     # sums
-    (["split.fractions.nuscenes.train=0.55"], "'split.fractions.nuscenes' = {'train': 0.55, 'val': 0.1, "
-                                              "'test': 0.45} is invalid: train + val + test = 1.1; the shares"),
+    (["split.fractions.nuscenes.train=0.4"], "'split.fractions.nuscenes' = {'train': 0.4, 'val': 0.27, "
+                                             "'test': 0.43} is invalid: train + val + test = 1.1; the shares"),
     (["split.fractions.robotcar.test=0.4"], "train + val + test = 0.95; the shares of one dataset must sum to 1"),
     # finite positive learning rates
     (["train.lr=.inf"], "params key 'train.lr' = inf is not a finite number"),
