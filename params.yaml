@@ -165,13 +165,17 @@ world:
       lidar_beams: 32          # rows of the sparse LiDAR-like ground truth
       conditions: {day: 0.50, rain: 0.25, night: 0.25}   # share of scenes per condition (adverse over-sampled
                                                           # so that each split has enough of them)
-      # Calibrated (day model of 2026-12-15 at 12-15 of its 30 epochs; paired oracle and the train/val adverse
-      # scenes, never test, never an SA/RA result) toward Table 1's Manydepth ratios night/day 2.0, rain/day 1.1:
-      # nuScenes night is dark (weak low beams, few lamps) with bright glaring vehicle lights and high gain;
+      # Calibrated toward Table 1's Manydepth ratios night/day 2.0, rain/day 1.1 on the paired oracle and the
+      # train/val adverse scenes, never test, never an SA/RA result: first with the day model of 2026-12-15,
+      # then again on 2026-12-22 with the default day model of this 120-scene world (night: no lamps or lit
+      # windows, a 4x darker sky, brighter glaring vehicle lights; rain: haze 0.04 for the RMSE ratio). The
+      # night target is at this day model's reach only near darkness (a pitch-black night reads 1.73 on the
+      # oracle): calibration/README.md, section 3.
+      # nuScenes night is dark (weak low beams, unlit streets) with bright glaring vehicle lights and high gain;
       # nuScenes rain is light rain with a wet road, not a fog: thin haze, some sun, few streaks and drops.
       physics:                 # partial override of world.physics for this preset
-        night: {headlights: 20.0, gain: 12.0, city_lights: 0.3, vehicle_lights: 6.0, glare: 12.0}
-        rain: {sun: 0.8, haze: 0.02, reflectance: 0.3, puddles: 0.1, streak_density: 0.5, droplets: [1, 4]}
+        night: {headlights: 20.0, gain: 12.0, city_lights: 0.0, vehicle_lights: 12.0, glare: 24.0, ambient: [0.0005, 0.000625, 0.001]}
+        rain: {sun: 0.8, haze: 0.04, reflectance: 0.3, puddles: 0.1, streak_density: 0.5, droplets: [1, 4]}
     robotcar:                  # RobotCar-like: narrow Oxford-style terraces, day / night, other camera
       style: terrace
       scenes: 40               # 20 day + 20 night: train 9 / val 2 / test 9 scenes each (test 216 images each)
