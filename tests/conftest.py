@@ -99,7 +99,8 @@ def copy_repo(dest: Path) -> Path:
             shutil.copy2(src, dest / rel)
     # A copy starts without results: the committed dvc.lock, metrics and curves of the default run would
     # otherwise make stages look up to date (or leave extra metric files) in the tiny-profile runs.
-    for rel in ("dvc.lock", "reports/metrics", "reports/plots", "reports/benchmarks/stage_times.tsv"):
+    for rel in ("dvc.lock", "reports/metrics", "reports/plots", "reports/headline.json",
+                "reports/benchmarks/stage_times.tsv"):
         target = dest / rel
         if target.is_dir():
             shutil.rmtree(target)
