@@ -163,6 +163,11 @@ world:
       speed_mps: 8.0           # mean cruising speed
       stop_prob: 0.15          # probability that a scene contains a stop (static frames)
       lidar_beams: 32          # rows of the sparse LiDAR-like ground truth
+      weathering: 0.0          # contrast of mid-scale weathering on road, pavement, walls and car bodies (asphalt
+                               # repairs, tyre marks, grime; patches of 0.3-3 m, albedo std 0.34 x this; 0-1): the
+                               # parallax cues a 64x192 network resolves. 0 = the world as first built; 0.5 and
+                               # 1 were tried on daytime val: more photometric signal, the same day model
+                               # (reports/experiments/day_data/README.md, section 7)
       conditions: {day: 0.50, rain: 0.25, night: 0.25}   # share of scenes per condition (adverse over-sampled
                                                           # so that each split has enough of them)
       # Calibrated toward Table 1's Manydepth ratios night/day 2.0, rain/day 1.1 on the paired oracle and the
@@ -187,6 +192,7 @@ world:
       speed_mps: 6.0
       stop_prob: 0.15
       lidar_beams: 64
+      weathering: 0.0
       conditions: {day: 0.5, night: 0.5}
       # RobotCar night (Table 2: the day model's night AbsRel is 4.1x its day one) is far darker than nuScenes'
       # (Oxford back streets): fewer lamps, weaker beams, more gain. Not measured before the run (no RobotCar
@@ -204,6 +210,7 @@ world:
       speed_mps: 10.0
       stop_prob: 0.0
       lidar_beams: 64
+      weathering: 0.0
       conditions: {rain: 0.5, fog: 0.5}
       physics: {}
 

@@ -32,7 +32,7 @@ PHYSICS = physics_table(KNOBS)
 def tiny_preset(style="boulevard", conditions=None, stop_prob=0.0, h=32, w=96, speed=8.0):
     return types.SimpleNamespace(style=style, scenes=2, frames_per_scene=4, height=h, width=w, hfov_deg=70.0,
                                  camera_height=1.5, speed_mps=speed, stop_prob=stop_prob, lidar_beams=8,
-                                 conditions=conditions or {"day": 0.5, "night": 0.5}, physics={})
+                                 weathering=0.0, conditions=conditions or {"day": 0.5, "night": 0.5}, physics={})
 
 
 def tiny_world(**presets):
@@ -274,3 +274,41 @@ def test_world_figure(generated, tmp_path):
     draw({"nuscenes": sample}, tmp_path / "fig.png")
     img = cv2.imread(str(tmp_path / "fig.png"))
     assert img is not None and img.shape[0] > 100
+
+
+def test_weathering_factor_keeps_the_mean_and_scales_the_contrast(noise):
+    """The weathering factor is exactly 1 at w = 0; otherwise 1 - w + 2 w n: mean 1, std 2 w std(n)."""
+    from syn2real.world.materials import weathered
+
+    rng = np.random.default_rng(0)
+    u, v = rng.uniform(0, 400, 20000), rng.uniform(0, 400, 20000)
+    fp = np.full_like(u, 0.01)
+    assert weathered(types.SimpleNamespace(weathering=0.0, noise=noise), u, v, fp, 0.0) == 1.0
+    n = noise.sample(0, u * 3.0, v * 3.0, fp * 3.0)
+    for w in (0.4, 1.0):
+        f = weathered(types.SimpleNamespace(weathering=w, noise=noise), u, v, fp, 0.0)
+        np.testing.assert_allclose(f, 1 - w + 2 * w * n, rtol=1e-6)
+        assert abs(f.mean() - 1) < 0.02 and f.min() >= 0
+        assert abs(f.std() - 0.34 * w) < 0.06 * w
+
+
+def test_weathering_changes_surfaces_not_geometry_or_sky(noise):
+    """A weathered world has the same depth and sky; its road gains contrast at the scale of its patches."""
+    frames = {}
+    for w in (0.0, 1.0):
+        preset = tiny_preset(h=64, w=192)
+        preset.weathering = w
+        plan = plan_scene("nuscenes", preset, 3, FPS, noise, 1, "day", PHYSICS)
+        frames[w] = render_plan_frame(plan, 2, "day", 3, "nuscenes", 8)
+    plain, worn = frames[0.0], frames[1.0]
+    np.testing.assert_array_equal(plain.depth, worn.depth)
+    sky = cv2.erode((plain.depth <= 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    same = (plain.rgb[sky] == worn.rgb[sky]).all(-1)
+    assert sky.sum() > 300 and same.mean() > 0.99  # glare of a bright surface may still reach the sky
+    road = (plain.depth > 4) & (plain.depth < 15)
+    road[: plain.depth.shape[0] * 2 // 3] = False  # lower third: the road ahead
+    gray = {w: f.rgb.astype(np.float32).mean(-1) for w, f in frames.items()}
+    detail = {w: np.median(np.abs(g - cv2.blur(g, (9, 9)))[road]) for w, g in gray.items()}  # contrast < 9 px
+    assert road.sum() > 300
+    assert detail[1.0] > 1.3 * detail[0.0], detail
+    assert abs(gray[1.0][road].mean() - gray[0.0][road].mean()) < 0.15 * gray[0.0][road].mean()

@@ -54,7 +54,7 @@ BEFORE = {
 def tiny_preset(style="boulevard", h=32, w=96, physics=None):
     return types.SimpleNamespace(style=style, scenes=2, frames_per_scene=4, height=h, width=w, hfov_deg=70.0,
                                  camera_height=1.5, speed_mps=8.0, stop_prob=0.0, lidar_beams=8,
-                                 conditions={"day": 0.5, "night": 0.5}, physics=physics or {})
+                                 weathering=0.0, conditions={"day": 0.5, "night": 0.5}, physics=physics or {})
 
 
 @pytest.fixture(scope="module")

@@ -171,6 +171,7 @@ class PresetParams:
     speed_mps: NonNegative
     stop_prob: Share
     lidar_beams: Count
+    weathering: Share
     conditions: dict[Condition, Share]
     physics: dict[str, Any]  # partial override of world.physics ({condition: {knob: value}}), see merge_physics
 

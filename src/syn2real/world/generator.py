@@ -85,7 +85,7 @@ def plan_scene(preset_name: str, preset, world_seed: int, fps: float, noise: Noi
     light = scene_light(rng)
     zebra = float(rng.uniform(25, 90)) if rng.random() < 0.4 and style.curb_h > 0 else None
     mats = MaterialContext(noise, style, lane_lines(style), zebra, rng.uniform(0.6, 1.1), light.lit_share,
-                           scene.lamp_color)
+                           scene.lamp_color, preset.weathering)
     K = intrinsics(preset.height, preset.width, preset.hfov_deg)
     return ScenePlan(f"{preset_name}-{index:04d}", condition, scene, light, mats, traj, K, preset.height,
                      preset.width, fps, physics)

@@ -16,6 +16,7 @@ from syn2real.world.styles import road_half_width
 from syn2real.world.textures import NoiseBank, box_cover, f32, hash01, pulse_cover
 
 FINE, BLOTCH = 0, 1
+WEATHER_FREQ = 3.0  # texels per metre of the weathering pattern: 0.33 m texels, patches of ~0.3-3 m
 
 
 @dataclasses.dataclass
@@ -48,6 +49,29 @@ def _mix(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
     return a + (b - a) * w[:, None]
 
 
+def weathered(ctx: "MaterialContext", u: np.ndarray, v: np.ndarray, fp: np.ndarray,
+              offset: float | np.ndarray) -> np.ndarray | float:
+    """Albedo factor of mid-scale weathering (patches, stains, dirt) at surface coordinates (u, v) in metres.
+
+    Real streets carry parallax cues at 0.3-3 m (asphalt repairs, tyre marks, grime on walls and cars) that a
+    64x192 network still resolves; the finer grain of the other patterns averages out at that size.
+
+    Args:
+        ctx: the scene's materials; `ctx.weathering` w in [0, 1] sets the contrast (factor 1 - w + 2 w n for
+            noise n of mean 0.5, std ~0.17: standard deviation 0.34 w).
+        u, v: (N,) coordinates on the surface (metres); fp: (N,) pixel footprint (metres).
+        offset: texel offset that decorrelates surfaces sharing coordinates.
+
+    Returns:
+        (N,) float32 factors, or exactly 1.0 when w = 0 (the world's bytes are then those without the knob).
+    """
+    w = ctx.weathering
+    if w == 0:
+        return 1.0
+    n = ctx.noise.sample(FINE, u * WEATHER_FREQ + offset, v * WEATHER_FREQ, fp * WEATHER_FREQ)
+    return np.float32(1 - w) + np.float32(2 * w) * n
+
+
 def shade_ground(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     x, z, fp = s.P[i, 0], s.P[i, 2], s.fp[i]
     fpz = fp / np.maximum(s.grazing[i], 0.03)
@@ -57,7 +81,8 @@ def shade_ground(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     patch = nb.sample(BLOTCH, x * 1.5 + 50, z * 1.5, fpm * 1.5)
     half = road_half_width(st)
     wear = 1.0 - 0.25 * np.exp(-((np.abs(np.abs(x) - ctx.track_x) % st.lane_w - 0.9) ** 2) / 0.15)
-    asphalt = f32(st.asphalt)[None] * ((0.7 + 0.6 * grain) * (0.8 + 0.4 * patch) * wear)[:, None]
+    weather = weathered(ctx, x, z, fpm, 0.0)
+    asphalt = f32(st.asphalt)[None] * ((0.7 + 0.6 * grain) * (0.8 + 0.4 * patch) * wear * weather)[:, None]
     verge = f32(st.verge)[None] * (0.6 + 0.8 * nb.sample(FINE, x * 12, z * 12, fpm * 12))[:, None]
     paint = np.zeros_like(x)
     for xl, width, period, duty, _ in ctx.lines:
@@ -80,7 +105,8 @@ def shade_sidewalk(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     joints = 1 - 0.45 * np.maximum(pulse_cover(x, 0.6, 0.06, fp), pulse_cover(z, 0.6, 0.06, fpz))
     grain = ctx.noise.sample(FINE, x * 30 + 7, z * 30, np.sqrt(fp * fpz) * 30)
     stain = ctx.noise.sample(BLOTCH, x * 0.8, z * 0.8 + 13, fpz * 0.8)
-    slab = c * ((0.75 + 0.5 * grain) * (0.75 + 0.5 * stain) * joints)[:, None]
+    weather = weathered(ctx, x, z, np.sqrt(fp * fpz), 57.0)
+    slab = c * ((0.75 + 0.5 * grain) * (0.75 + 0.5 * stain) * joints * weather)[:, None]
     curb = f32([0.5, 0.5, 0.48])[None] * (0.85 + 0.3 * grain)[:, None]
     s.albedo[i] = np.where(top[:, None], slab, curb)
     s.spec[i] = 0.6
@@ -110,7 +136,7 @@ def shade_facade(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     plaster = (0.85 + 0.3 * nb.sample(BLOTCH, a * 1.2 + seed, b * 1.2, fp * 1.2)) * \
         (1 - 0.25 * pulse_cover(b - 0.1, floor_h, 0.05, fp))
     concrete = 0.85 + 0.3 * nb.sample(FINE, a * 6 + seed, b * 6, fp * 6)
-    wall = np.choose(kind.astype(int), [brick, plaster, concrete])
+    wall = np.choose(kind.astype(int), [brick, plaster, concrete]) * weathered(ctx, a, b, fp, seed)
     win, col, row = _windows(a, b, fp, period, floor_h, kind, height)
     cell = hash01(col, row, seed)
     glass = f32([0.03, 0.035, 0.045])[None] * (0.6 + 0.8 * cell)[:, None]
@@ -170,7 +196,7 @@ def shade_car(s: Surface, i: np.ndarray, ctx: "MaterialContext") -> None:
     lamp = (box_cover(a, 0.12, 0.4, fp) + box_cover(a, w - 0.4, w - 0.12, fp)) * \
         box_cover(b, 0.55 * h, 0.82 * h, fp) * end
     bumper = box_cover(b, 0.0, 0.16, fp)
-    body = c * (1 - 0.6 * bumper)[:, None]
+    body = c * ((1 - 0.6 * bumper) * weathered(ctx, a, b, fp, lo[:, 0] * 7 + lo[:, 2] * 3))[:, None]
     band = box_cover(b, 0.45 * h, 0.88 * h, fp) * (big > 0) * (1 - box_cover(a % 2.2, 0, 0.25, fp))
     body = _mix(body, np.full_like(c, 0.03), band)
     lamp_col = np.where(front[:, None], f32([0.8, 0.8, 0.75]), f32([0.45, 0.03, 0.02]))
@@ -204,6 +230,7 @@ class MaterialContext:
     track_x: float        # lateral offset of wheel tracks within a lane
     lit_share: float      # share of windows lit at night
     lamp_color: np.ndarray
+    weathering: float     # contrast of mid-scale weathering, world.presets.<ds>.weathering (see `weathered`)
     lo: np.ndarray = None
     hi: np.ndarray = None
     color: np.ndarray = None
