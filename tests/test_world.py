@@ -46,12 +46,12 @@ def noise():
 
 @pytest.fixture(scope="module")
 def generated(module_tmp):
-    """The tiny preset written twice into two folders."""
+    """The tiny preset written twice into two folders: by one process, then by two (a scene each)."""
     world = tiny_world(nuscenes=tiny_preset())
     outs = []
     for k in range(2):
         out = module_tmp.mktemp(f"gen{k}")
-        write_preset(out, "nuscenes", world.presets["nuscenes"], world, progress=False)
+        write_preset(out, "nuscenes", world.presets["nuscenes"], world, progress=False, workers=k + 1)
         outs.append(out)
     return outs
 

@@ -7,6 +7,7 @@ With `data.source: real` nothing is rendered: the stage checks that `data.roots.
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from syn2real.config import CONDITIONS, DATASETS, load_params, default_params_path
@@ -25,7 +26,7 @@ def _real(out: Path, dataset: str, roots: dict) -> None:
     print(f"generate {dataset}: data.source is real; {out}/SOURCE.json points to {root}")
 
 
-def _procedural(out: Path, dataset: str, world) -> None:
+def _procedural(out: Path, dataset: str, world, workers: int) -> None:
     from syn2real.world import write_preset
 
     preset = world.presets.get(dataset)
@@ -38,7 +39,7 @@ def _procedural(out: Path, dataset: str, world) -> None:
                         f"use non-negative shares (not all zero) of {list(CONDITIONS)}.")
     with atomic_path(out, directory=True) as tmp:
         try:
-            stats = write_preset(tmp, dataset, preset, world)
+            stats = write_preset(tmp, dataset, preset, world, workers=workers)
         except BaseException:
             _close_progress_bars()
             raise
@@ -48,6 +49,10 @@ def _procedural(out: Path, dataset: str, world) -> None:
     print(f"generate {dataset}: {stats['frames']} frames + {stats['oracle_frames']} oracle frames in "
           f"{stats['seconds']:.1f} s ({n / stats['seconds']:.1f} frames/s); scenes per condition "
           f"{stats['conditions']} -> {out}")
+
+
+def _cpus() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 def _close_progress_bars() -> None:
@@ -64,10 +69,15 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--dataset", required=True, choices=DATASETS)
     parser.add_argument("--out", required=True, type=Path, help="output folder, e.g. data/raw/<dataset>")
     parser.add_argument("--params", default=default_params_path(), help="params file (default: params.yaml)")
+    parser.add_argument("--workers", type=int, default=_cpus(),
+                        help="render processes, one scene at a time each (default: the CPUs this process may use); "
+                             "the files are the same for any number")
     args = parser.parse_args(argv)
+    if args.workers < 1:
+        raise UserError(f"--workers {args.workers}: use 1 or more render processes.")
     params = load_params(args.params)
     if params["data"].source == "real":
         _real(args.out, args.dataset, params["data"].roots)
     else:
-        _procedural(args.out, args.dataset, params["world"])
+        _procedural(args.out, args.dataset, params["world"], args.workers)
     return 0

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import multiprocessing
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
@@ -12,8 +15,7 @@ from tqdm import tqdm
 
 from syn2real.config import merge_physics
 from syn2real.world.conditions import CONDITIONS, physics_table
-from syn2real.world.generator import (Frame, iter_frames, oracle_picks, plan_oracle_scenes, plan_scenes,
-                                      render_plan_frame)
+from syn2real.world.generator import Frame, oracle_picks, plan_oracle_scenes, plan_scenes, render_plan_frame
 from syn2real.world.textures import NoiseBank
 
 COLUMNS = ["scene", "frame", "condition", "time_s", "image", "depth", "lidar", "fx", "fy", "cx", "cy",
@@ -57,10 +59,65 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
         writer.writerows(rows)
 
 
-def write_preset(out: Path, name: str, preset, world, progress: bool = True) -> dict:
+def _render_scene(job: tuple) -> list[Frame]:
+    """Every frame of one scene plan, in frame order (rendered only: the parent process writes the files)."""
+    plan, world_seed, name, beams = job
+    return [render_plan_frame(plan, i, plan.condition, world_seed, name, beams) for i in range(len(plan.traj.s))]
+
+
+def _render_oracle(job: tuple) -> list[Frame]:
+    """One paired-oracle frame under every condition."""
+    plan, i, world_seed, name, beams = job
+    return [render_plan_frame(plan, i, cond, world_seed, name, beams) for cond in CONDITIONS]
+
+
+def _rendered(fn, jobs: list[tuple], workers: int) -> Iterator[list[Frame]]:
+    """`fn(job)` for every job, in order; rendered in `workers` processes when > 1.
+
+    Workers only render and never touch the output folder, so a killed run leaves no process writing into it
+    and one process writes the same files in the same order as before.
+    """
+    if workers <= 1 or len(jobs) <= 1:
+        yield from map(fn, jobs)
+        return
+    # spawn, not fork: the parent may hold threads (the bar's monitor, torch's pool) that fork would copy
+    with multiprocessing.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
+        yield from pool.imap(fn, jobs)
+
+
+def _write_frame(out: Path, f: Frame) -> dict:
+    image, depth, lidar = _paths(f)
+    _write_png(out / image, f.rgb)
+    _write_png(out / depth, encode_depth(f.depth))
+    _write_png(out / lidar, encode_depth(f.lidar))
+    return _row(f, image, depth, lidar)
+
+
+def _write_oracle_frame(out: Path, f: Frame) -> dict:
+    image, depth, lidar = (f"oracle/{p}" for p in _paths(f))
+    if f.condition == CONDITIONS[0]:  # depth and LiDAR are the same under every condition
+        _write_png(out / depth, encode_depth(f.depth))
+        _write_png(out / lidar, encode_depth(f.lidar))
+    _write_png(out / "oracle" / f.condition / f"{f.scene}/{f.frame:04d}.png", f.rgb)
+    return _row(f, f"oracle/{f.condition}/{f.scene}/{f.frame:04d}.png", depth, lidar)
+
+
+def _write_rendered(out: Path, render, jobs: list[tuple], workers: int, write, bar: tqdm) -> list[dict]:
+    """Write every frame that `render` makes of `jobs` with `write(out, frame)`; the CSV rows in job order."""
+    rows = []
+    with contextlib.closing(_rendered(render, jobs, workers)) as parts:  # a failed write stops the workers
+        for frames in parts:
+            rows += [write(out, f) for f in frames]
+            bar.update(len(frames))
+    return rows
+
+
+def write_preset(out: Path, name: str, preset, world, progress: bool = True, workers: int = 1) -> dict:
     """Render every frame of preset `name` plus its paired oracle into folder `out` (which must exist).
 
     The conditions' physics are `world.physics` with the preset's partial `physics` override merged over it.
+    Every frame's noise is seeded by its own ids, so rendering in `workers` processes (a scene at a time each)
+    writes the same bytes as one process.
 
     Returns:
         {"frames": n, "oracle_frames": m, "seconds": s, "fps": n / s, "conditions": {condition: scenes}}.
@@ -74,26 +131,12 @@ def write_preset(out: Path, name: str, preset, world, progress: bool = True) -> 
     picks = oracle_picks(oracle_plans, world.oracle_frames)
     bar = tqdm(total=total + len(picks) * len(CONDITIONS), desc=f"generate {name}", unit="frame",
                disable=not progress, mininterval=1.0)
-    rows = []
-    for f in iter_frames(plans, world.seed, name, preset.lidar_beams):
-        image, depth, lidar = _paths(f)
-        _write_png(out / image, f.rgb)
-        _write_png(out / depth, encode_depth(f.depth))
-        _write_png(out / lidar, encode_depth(f.lidar))
-        rows.append(_row(f, image, depth, lidar))
-        bar.update()
+    beams = preset.lidar_beams
+    jobs = [(p, world.seed, name, beams) for p in plans]
+    rows = _write_rendered(out, _render_scene, jobs, workers, _write_frame, bar)
     _write_csv(out / "frames.csv", rows)
-    oracle = []
-    for s, i in picks:
-        for cond in CONDITIONS:
-            f = render_plan_frame(oracle_plans[s], i, cond, world.seed, name, preset.lidar_beams)
-            image, depth, lidar = (f"oracle/{p}" for p in _paths(f))
-            if cond == CONDITIONS[0]:  # depth and LiDAR are the same under every condition
-                _write_png(out / depth, encode_depth(f.depth))
-                _write_png(out / lidar, encode_depth(f.lidar))
-            _write_png(out / "oracle" / cond / f"{f.scene}/{f.frame:04d}.png", f.rgb)
-            oracle.append(_row(f, f"oracle/{cond}/{f.scene}/{f.frame:04d}.png", depth, lidar))
-            bar.update()
+    jobs = [(oracle_plans[s], i, world.seed, name, beams) for s, i in picks]
+    oracle = _write_rendered(out, _render_oracle, jobs, workers, _write_oracle_frame, bar)
     _write_csv(out / "oracle.csv", oracle)
     bar.close()
     seconds = time.perf_counter() - start
