@@ -15,7 +15,8 @@ from tqdm import tqdm
 
 from syn2real.config import merge_physics
 from syn2real.world.conditions import CONDITIONS, physics_table
-from syn2real.world.generator import Frame, oracle_picks, plan_oracle_scenes, plan_scenes, render_plan_frame
+from syn2real.world.generator import (Frame, iter_frames, oracle_picks, plan_oracle_scenes, plan_scenes,
+                                      render_plan_frame)
 from syn2real.world.textures import NoiseBank
 
 COLUMNS = ["scene", "frame", "condition", "time_s", "image", "depth", "lidar", "fx", "fy", "cx", "cy",
@@ -62,7 +63,7 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 def _render_scene(job: tuple) -> list[Frame]:
     """Every frame of one scene plan, in frame order (rendered only: the parent process writes the files)."""
     plan, world_seed, name, beams = job
-    return [render_plan_frame(plan, i, plan.condition, world_seed, name, beams) for i in range(len(plan.traj.s))]
+    return list(iter_frames([plan], world_seed, name, beams))
 
 
 def _render_oracle(job: tuple) -> list[Frame]:
