@@ -94,7 +94,9 @@ def test_seeds_needed_by_hand():
     room = 0.03 ** 2 / claims.Z95 ** 2 - s2_img / 4       # 2.343e-4 - 1.333e-4 = 1.010e-4
     assert s2_seed / room == pytest.approx(17.83, abs=0.01)
     assert seeds_needed(diff) == "18"
-    assert seeds_needed(np.stack([0.06 + 2.5 * pattern, 2.5 * pattern])) == "never at 4 images"  # image noise
+    # image noise: 1.96² * var(2.5 * pattern) / 0.03² = 14.2, so 15 images would do at unlimited seeds
+    assert seeds_needed(np.stack([0.06 + 2.5 * pattern, 2.5 * pattern])) == "never at 4 images (≥ 15 at many seeds)"
+    assert seeds_needed(np.stack([pattern, -pattern])) == "never at 4 images"  # mean 0: no test set suffices
     assert seeds_needed(np.stack([0.031 + pattern / 20, 0.029 + pattern / 20])) == "3"  # at least one more
     assert seeds_needed(diff[:1]) == "n/a (one seed)"
 
@@ -236,5 +238,6 @@ def test_seeds_needed_counts_scenes_with_the_scene_unit():
     per_scene = np.array([0.05, -0.01, 0.04, 0.0])
     diff = np.stack([np.repeat(per_scene, 10) + 0.002 * k for k in range(3)])  # 3 seeds
     scenes = np.repeat(["a", "b", "c", "d"], 10)
-    assert seeds_needed(diff, clusters=scenes) == "never at 4 scenes"
+    # 1.96² * var(scene means) / 0.022² = 3.8415 * 8.667e-4 / 4.84e-4 = 6.9
+    assert seeds_needed(diff, clusters=scenes) == "never at 4 scenes (≥ 7 at many seeds)"
     assert seeds_needed(diff).isdigit()

@@ -38,7 +38,8 @@ differences, s2_img the within-seed sample variance of the per-unit differences 
 with the scene unit; mean over seeds) and N the units, the normal approximation of the interval's half-width
 at n seeds is 1.96 * sqrt(s2_seed / n + s2_img / N); it falls below |d| for n > s2_seed / (d**2 / 1.96**2 -
 s2_img / N). The image term does not shrink with more seeds (the test images stay the same), so where
-d**2 / 1.96**2 <= s2_img / N no number of seeds suffices. One seed gives no s2_seed: "n/a (one seed)".
+d**2 / 1.96**2 <= s2_img / N no number of seeds suffices; the row then names the test units that would, at
+unlimited seeds: N > 1.96**2 * s2_img / d**2, a lower bound. One seed gives no s2_seed: "n/a (one seed)".
 """
 
 from __future__ import annotations
@@ -214,8 +215,8 @@ def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None =
         clusters: (N,) scene of each image: the image term then uses the per-scene mean differences.
 
     Returns:
-        A count (at least one more seed than now), ``"n/a (one seed)"`` or ``"never at N images"``
-        (``scenes`` with `clusters`).
+        A count (at least one more seed than now), ``"n/a (one seed)"`` or ``"never at N images (≥ M at
+        many seeds)"`` (``scenes`` with `clusters`), M the smallest test set that unlimited seeds would need.
     """
     n_seeds = diff.shape[0]
     if n_seeds < 2:
@@ -224,9 +225,13 @@ def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None =
     n_units = units.shape[1]
     s2_seed = float(diff.mean(1).var(ddof=1))
     s2_img = float(units.var(axis=1, ddof=1).mean()) if n_units > 1 else 0.0
-    room = float(diff.mean()) ** 2 / z ** 2 - s2_img / n_units
+    mean2 = float(diff.mean()) ** 2
+    room = mean2 / z ** 2 - s2_img / n_units
     if room <= 0:
-        return f"never at {n_units} {noun}"
+        if mean2 == 0:
+            return f"never at {n_units} {noun}"
+        # The test data that would suffice once seeds are many (s2_seed / n -> 0): a lower bound on its size.
+        return f"never at {n_units} {noun} (≥ {math.floor(s2_img * z ** 2 / mean2) + 1} at many seeds)"
     return str(max(math.floor(s2_seed / room) + 1, n_seeds + 1))
 
 
@@ -419,8 +424,9 @@ def how_to_read(resamples: int, unit: str = "scene") -> list[str]:
         "mean differences, s2_img the within-seed variance of the per-image (scene unit: per-scene mean) "
         "differences (mean over seeds) and N the images (scenes) now; at least one more seed than now. The "
         "image term does not shrink with seeds (the test images stay the same): where Δ² / 1.96² <= s2_img / N "
-        "it says \"never at N images\" (or scenes: more test data needed). One seed has no between-seed "
-        "variance: \"n/a (one seed)\".",
+        "it says \"never at N images\" (or scenes: more test data needed), with the N that would suffice at "
+        "unlimited seeds, N > 1.96² s2_img / Δ² (a lower bound). One seed has no between-seed variance: "
+        "\"n/a (one seed)\".",
         "- **Flag**: UNCONVERGED names the model and seeds whose train.json has `convergence.converged` false; "
         "\"convergence unknown\" where train.json or the key is missing.",
         "- Table 4 pairs: each step vs the row it builds on, except SA+L_cv vs SA (L_feat and L_cv are "
