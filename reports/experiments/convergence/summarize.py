@@ -1,7 +1,7 @@
 """Summarise the convergence experiment (README.md here): per run, the loss-plateau check with its noise and
 the val / test AbsRel per condition, for the committed default run and each folder run.sh wrote.
 
-    python summarize.py --repo <checkout of main> --exp long=<EXP of run.sh> --out <folder>
+    python summarize.py --repo <checkout of main> --exp long=<EXP> default-rerun=<EXP> --out <folder>
 
 The committed default run contributes its curves (reports/plots/nuscenes/<run>.tsv) and test metrics
 (reports/metrics/nuscenes/nuscenes-<run>-multi.json); its train.json files are DVC outputs, not in git, so its
@@ -26,28 +26,33 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from syn2real.train.convergence import relative_change, window_steps
+
 RUNS = ["day", "sa-ld", "sa-feat", "sa-cv", "ra-plain", "ra-cr", "ra-full"]
 CONDITIONS = ["day", "night", "rain"]
 
 
-def per_step(curves: pd.DataFrame) -> np.ndarray:
-    """The loss of every step, each curve row's mean standing for the steps it covers."""
-    steps = curves["step"].to_numpy()
-    spans = np.diff(np.concatenate([[0], steps]))
-    return np.repeat(curves["loss"].to_numpy(), spans)
+def spans(curves: pd.DataFrame) -> np.ndarray:
+    """Steps each curve row covers (a row is the mean of the steps since the previous row)."""
+    return np.diff(np.concatenate([[0], curves["step"].to_numpy()]))
 
 
-def plateau(losses: np.ndarray, window: float) -> tuple[float, float, float]:
-    """(relative change of the two last window means, first window mean, window steps), as the loop's check."""
-    n = len(losses)
-    w = int(math.floor(window * n + 1e-9))
+def per_step(curves: pd.DataFrame, column: str = "loss") -> np.ndarray:
+    """`column` at every step, each curve row's value standing for the steps it covers."""
+    return np.repeat(curves[column].to_numpy(), spans(curves))
+
+
+def plateau(losses: np.ndarray, window: float) -> tuple[float, float, int]:
+    """(relative change of the two last window means, first window mean, window steps): the loop's check
+    (`syn2real.train.convergence.loss_plateau`) with the first window's mean, which the noise floor needs."""
+    n, w = len(losses), window_steps(len(losses), window)
     prev, last = losses[n - 2 * w:n - w].mean(), losses[n - w:].mean()
-    return abs(last - prev) / prev, prev, w
+    return relative_change(prev, last), prev, w
 
 
 def step_sigma(curves: pd.DataFrame) -> float:
     """Per-step loss std from consecutive curve-row differences over the second half of the run."""
-    k = np.diff(np.concatenate([[0], curves["step"].to_numpy()])).astype(float)
+    k = spans(curves).astype(float)
     r = curves["loss"].to_numpy()
     late = np.arange(1, len(r))[len(r) // 2:]
     return float(np.sqrt(np.mean((r[late] - r[late - 1]) ** 2 / (1 / k[late] + 1 / k[late - 1]))))
@@ -62,8 +67,7 @@ def prefix_difference(curves: pd.DataFrame, default: pd.DataFrame) -> float:
 
 def epoch_means(curves: pd.DataFrame) -> dict[str, float]:
     """Mean total loss per epoch (each curve row weighted by the steps it covers)."""
-    losses = per_step(curves)
-    epochs = np.repeat(curves["epoch"].to_numpy(), np.diff(np.concatenate([[0], curves["step"].to_numpy()])))
+    losses, epochs = per_step(curves), per_step(curves, "epoch")
     return {f"epoch {e}": float(losses[epochs == e].mean()) for e in np.unique(epochs)}
 
 
@@ -118,9 +122,8 @@ def main() -> None:
         curves = args.repo / "reports" / "plots" / "nuscenes" / f"{run}.tsv"
         rows.append(row("committed", run, pd.read_csv(curves, sep="\t"), window_of(params, run), None,
                         args.repo / "reports" / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.json", None))
-    for item in args.exp:
-        name, folder = item.split("=", 1)
-        exp = Path(folder)
+    exps = [(name, Path(folder)) for name, folder in (item.split("=", 1) for item in args.exp)]
+    for name, exp in exps:
         exp_params = yaml.safe_load((exp / "params.yaml").read_text())
         for run in RUNS:
             model = exp / "models" / "nuscenes" / run
@@ -136,11 +139,10 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     frame.to_csv(args.out / "runs.tsv", sep="\t", index=False, float_format="%.6g")
     print(frame.to_markdown(index=False, floatfmt=".4f"))
-    ranges = pd.DataFrame([{"schedule": item.split("=", 1)[0], "run": run,
-                            **depth_ranges(tsv, "night")}
-                           for item in args.exp for run in RUNS
-                           if (tsv := Path(item.split("=", 1)[1]) / "metrics" / "nuscenes" /
-                               f"nuscenes-{run}-multi.tsv").exists()])
+    tsvs = [(name, run, exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.tsv") for name, exp in exps
+            for run in RUNS]
+    ranges = pd.DataFrame([{"schedule": name, "run": run, **depth_ranges(tsv, "night")}
+                           for name, run, tsv in tsvs if tsv.exists()])
     ranges.to_csv(args.out / "night_depth_ranges.tsv", sep="\t", index=False, float_format="%.6g")
     print(ranges.to_markdown(index=False, floatfmt=".4f"))
     epochs = pd.DataFrame(epoch_rows)
