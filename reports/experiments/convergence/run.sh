@@ -13,9 +13,10 @@ export DVC_NO_ANALYTICS=1
 cd "$RUN"
 mkdir -p "$EXP/metrics/nuscenes" "$EXP/val" "$EXP/models/nuscenes" "$EXP/plots"
 cp params.yaml "$EXP/params.yaml"
+# Replicates dropped first: a replicate tag may not repeat train.seed (SEED=2 would clash with the -s2 runs).
+syn2real params seeds --params "$EXP/params.yaml" > /dev/null   # no replicates: one seed, $SEED
 syn2real params use --params "$EXP/params.yaml" --set "train_sa.epochs=$SA_EPOCHS" --set "train_ra.epochs=$RA_EPOCHS" \
     --set "train.seed=$SEED" > /dev/null
-syn2real params seeds --params "$EXP/params.yaml" > /dev/null   # no replicates: one seed, $SEED
 
 evaluate() {  # evaluate RUN: multi-frame metrics of $EXP/models/RUN on val and test
   local run=$1 split

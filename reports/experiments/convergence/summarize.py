@@ -3,8 +3,9 @@ the val / test AbsRel per condition, for the committed default run and each fold
 
     python summarize.py --repo <checkout of main> --exp long=<EXP> default-rerun=<EXP> --out <folder>
 
-The committed default run contributes its curves (reports/plots/nuscenes/<run>.tsv) and test metrics
-(reports/metrics/nuscenes/nuscenes-<run>-multi.json); its train.json files are DVC outputs, not in git, so its
+The committed default run contributes its curves (reports/plots/nuscenes/<run>[-s<seed>].tsv) and test metrics
+(reports/metrics/nuscenes/nuscenes-<run>-multi[-s<seed>].json) of every seed; a folder's runs are compared with
+the committed run of its own seed (its params.yaml `train.seed`). The committed train.json files are DVC outputs, not in git, so its
 plateau value is recomputed from the curves (each row, a mean of the steps since the previous row, stands for
 every one of those steps; the long runs' train.json values check the approximation).
 
@@ -110,6 +111,12 @@ def row(schedule: str, run: str, curves: pd.DataFrame, window: float, train_json
     return out
 
 
+def committed_seeds(params: dict, plots: Path) -> list[tuple[int, str]]:
+    """(seed, file tag) of the committed default run: train.seed plain-named, then each ``-s<seed>`` replicate."""
+    tags = sorted({p.stem.rsplit("-s", 1)[1] for p in plots.glob("*-s*.tsv")}, key=int)
+    return [(params["train"]["seed"], "")] + [(int(t), f"-s{t}") for t in tags]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repo", type=Path, required=True, help="checkout of main (the committed default run)")
@@ -117,32 +124,38 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     params = yaml.safe_load((args.repo / "params.yaml").read_text())
+    plots, committed = args.repo / "reports" / "plots" / "nuscenes", args.repo / "reports" / "metrics" / "nuscenes"
     rows, epoch_rows = [], []
-    for run in RUNS:
-        curves = args.repo / "reports" / "plots" / "nuscenes" / f"{run}.tsv"
-        rows.append(row("committed", run, pd.read_csv(curves, sep="\t"), window_of(params, run), None,
-                        args.repo / "reports" / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.json", None))
+    for seed, tag in committed_seeds(params, plots):
+        for run in RUNS:
+            if (plots / f"{run}{tag}.tsv").exists():
+                rows.append({"seed": seed, **row("committed", run, pd.read_csv(plots / f"{run}{tag}.tsv", sep="\t"),
+                                                 window_of(params, run), None,
+                                                 committed / f"nuscenes-{run}-multi{tag}.json", None)})
     exps = [(name, Path(folder)) for name, folder in (item.split("=", 1) for item in args.exp)]
     for name, exp in exps:
         exp_params = yaml.safe_load((exp / "params.yaml").read_text())
+        seed = exp_params["train"]["seed"]
+        tag = "" if seed == params["train"]["seed"] else f"-s{seed}"  # the committed run of the same seed
         for run in RUNS:
             model = exp / "models" / "nuscenes" / run
             if run != "day" and (model / "train.json").exists():
                 curves = pd.read_csv(model / "curves.tsv", sep="\t")
-                rows.append(row(name, run, curves, window_of(exp_params, run), model / "train.json",
-                                exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.json",
-                                exp / "val" / f"nuscenes-{run}-multi.json"))
-                default = pd.read_csv(args.repo / "reports" / "plots" / "nuscenes" / f"{run}.tsv", sep="\t")
-                rows[-1]["prefix_vs_default"] = prefix_difference(curves, default)
-                epoch_rows.append({"schedule": name, "run": run, **epoch_means(curves)})
+                rows.append({"seed": seed, **row(name, run, curves, window_of(exp_params, run), model / "train.json",
+                                                 exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.json",
+                                                 exp / "val" / f"nuscenes-{run}-multi.json")})
+                if (plots / f"{run}{tag}.tsv").exists():  # a seed the committed run has
+                    default = pd.read_csv(plots / f"{run}{tag}.tsv", sep="\t")
+                    rows[-1]["prefix_vs_default"] = prefix_difference(curves, default)
+                epoch_rows.append({"schedule": name, "seed": seed, "run": run, **epoch_means(curves)})
     frame = pd.DataFrame(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     frame.to_csv(args.out / "runs.tsv", sep="\t", index=False, float_format="%.6g")
     print(frame.to_markdown(index=False, floatfmt=".4f"))
-    tsvs = [(name, run, exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.tsv") for name, exp in exps
-            for run in RUNS]
-    ranges = pd.DataFrame([{"schedule": name, "run": run, **depth_ranges(tsv, "night")}
-                           for name, run, tsv in tsvs if tsv.exists()])
+    tsvs = [(name, yaml.safe_load((exp / "params.yaml").read_text())["train"]["seed"], run,
+             exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.tsv") for name, exp in exps for run in RUNS]
+    ranges = pd.DataFrame([{"schedule": name, "seed": seed, "run": run, **depth_ranges(tsv, "night")}
+                           for name, seed, run, tsv in tsvs if tsv.exists()])
     ranges.to_csv(args.out / "night_depth_ranges.tsv", sep="\t", index=False, float_format="%.6g")
     print(ranges.to_markdown(index=False, floatfmt=".4f"))
     epochs = pd.DataFrame(epoch_rows)
