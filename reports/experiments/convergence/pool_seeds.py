@@ -20,9 +20,6 @@ from pathlib import Path
 
 import yaml
 
-SEED_FREE = ("train", "dag")  # sections allowed to differ between the pooled folders (the seed and its runs)
-
-
 def seed_of(exp: Path) -> int:
     return int(yaml.safe_load((exp / "params.yaml").read_text())["train"]["seed"])
 

@@ -5,9 +5,10 @@ the val / test AbsRel per condition, for the committed default run and each fold
 
 The committed default run contributes its curves (reports/plots/nuscenes/<run>[-s<seed>].tsv) and test metrics
 (reports/metrics/nuscenes/nuscenes-<run>-multi[-s<seed>].json) of every seed; a folder's runs are compared with
-the committed run of its own seed (its params.yaml `train.seed`). The committed train.json files are DVC outputs, not in git, so its
-plateau value is recomputed from the curves (each row, a mean of the steps since the previous row, stands for
-every one of those steps; the long runs' train.json values check the approximation).
+the committed run of its own seed (its params.yaml `train.seed`). The committed train.json files are DVC
+outputs, not in git, so their plateau values are recomputed from the curves (each row, a mean of the steps since
+the previous row, stands for every one of those steps; the long runs' train.json values check the
+approximation).
 
 Noise of the plateau check: with per-step loss std sigma (estimated from the differences of consecutive curve
 rows over the second half of the run, which cancel the slow trend: var(r_i - r_{i-1}) = sigma^2 (1/k_i +
@@ -128,20 +129,19 @@ def main() -> None:
     rows, epoch_rows = [], []
     for seed, tag in committed_seeds(params, plots):
         for run in RUNS:
-            if (plots / f"{run}{tag}.tsv").exists():
-                rows.append({"seed": seed, **row("committed", run, pd.read_csv(plots / f"{run}{tag}.tsv", sep="\t"),
-                                                 window_of(params, run), None,
-                                                 committed / f"nuscenes-{run}-multi{tag}.json", None)})
+            if (curves := plots / f"{run}{tag}.tsv").exists():
+                rows.append({"seed": seed, **row("committed", run, pd.read_csv(curves, sep="\t"), window_of(params, run),
+                                                 None, committed / f"nuscenes-{run}-multi{tag}.json", None)})
     exps = [(name, Path(folder)) for name, folder in (item.split("=", 1) for item in args.exp)]
+    exp_params = {exp: yaml.safe_load((exp / "params.yaml").read_text()) for _, exp in exps}
     for name, exp in exps:
-        exp_params = yaml.safe_load((exp / "params.yaml").read_text())
-        seed = exp_params["train"]["seed"]
+        seed = exp_params[exp]["train"]["seed"]
         tag = "" if seed == params["train"]["seed"] else f"-s{seed}"  # the committed run of the same seed
         for run in RUNS:
             model = exp / "models" / "nuscenes" / run
             if run != "day" and (model / "train.json").exists():
                 curves = pd.read_csv(model / "curves.tsv", sep="\t")
-                rows.append({"seed": seed, **row(name, run, curves, window_of(exp_params, run), model / "train.json",
+                rows.append({"seed": seed, **row(name, run, curves, window_of(exp_params[exp], run), model / "train.json",
                                                  exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.json",
                                                  exp / "val" / f"nuscenes-{run}-multi.json")})
                 if (plots / f"{run}{tag}.tsv").exists():  # a seed the committed run has
@@ -152,8 +152,8 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     frame.to_csv(args.out / "runs.tsv", sep="\t", index=False, float_format="%.6g")
     print(frame.to_markdown(index=False, floatfmt=".4f"))
-    tsvs = [(name, yaml.safe_load((exp / "params.yaml").read_text())["train"]["seed"], run,
-             exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.tsv") for name, exp in exps for run in RUNS]
+    tsvs = [(name, exp_params[exp]["train"]["seed"], run, exp / "metrics" / "nuscenes" / f"nuscenes-{run}-multi.tsv")
+            for name, exp in exps for run in RUNS]
     ranges = pd.DataFrame([{"schedule": name, "seed": seed, "run": run, **depth_ranges(tsv, "night")}
                            for name, seed, run, tsv in tsvs if tsv.exists()])
     ranges.to_csv(args.out / "night_depth_ranges.tsv", sep="\t", index=False, float_format="%.6g")
