@@ -20,6 +20,7 @@ from pathlib import Path
 
 import yaml
 
+
 def seed_of(exp: Path) -> int:
     return int(yaml.safe_load((exp / "params.yaml").read_text())["train"]["seed"])
 
