@@ -4,7 +4,7 @@ Writes <out>/raw (a mirror of the generated raw folder: every file hard-linked e
 adverse frames of the chosen split) and <out>/index (the split's index with its root pointing there), so
 the day model can be evaluated on the new renders without regenerating the whole preset.
 
-usage: calib_render.py <params.yaml> <dataset> <split> <out> [conditions...]
+usage: rerender.py <params.yaml> <dataset> val|test <out> [conditions...]
 """
 import json
 import os
@@ -27,13 +27,18 @@ params = load_params(params_path)
 world = params["world"]
 preset = world.presets[dataset]
 src_raw, src_index = Path(os.environ.get("EXP", ".cache/calibration")) / "raw" / dataset, Path(os.environ.get("EXP", ".cache/calibration")) / "index" / dataset
-# Adverse scenes of train and val: the day model never sees them (it trains on daytime frames only), so
-# they are held out for it, and they are not test. The calibration index's "val" = val day + these.
-val = pd.read_csv(src_index / "val.csv")
-train = pd.read_csv(src_index / "train.csv")
-adverse = pd.concat([train, val])
-adverse = adverse[adverse["condition"].isin(conditions)]
-rows = pd.concat([val[val["condition"] == "day"], adverse])
+# Split "val": the adverse scenes of train and val. The day model never sees them (it trains on daytime frames
+# only), so they are held out for it, and they are not test. The calibration index's "val" = val day + these.
+# Split "test": the test split as it is (its day frames and its re-rendered adverse scenes), for reading a
+# choice on test after it was committed (README.md here, sections 3-4), never for making one.
+if split == "test":
+    test = pd.read_csv(src_index / "test.csv")
+    adverse, day = test[test["condition"].isin(conditions)], test[test["condition"] == "day"]
+else:
+    val = pd.read_csv(src_index / "val.csv")
+    adverse = pd.concat([pd.read_csv(src_index / "train.csv"), val])
+    adverse, day = adverse[adverse["condition"].isin(conditions)], val[val["condition"] == "day"]
+rows = pd.concat([day, adverse])
 scenes = sorted(set(adverse["scene"]))
 
 if out.exists():
@@ -67,7 +72,7 @@ for r in oracle[oracle["condition"].isin(conditions)].itertuples():
 
 index = out / "index"
 shutil.copytree(src_index, index)
-rows.to_csv(index / "val.csv", index=False)
+rows.to_csv(index / f"{split}.csv", index=False)
 meta = json.loads((index / "meta.json").read_text())
 meta["root"] = str(raw)
 (index / "meta.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
