@@ -1,8 +1,9 @@
-"""Where a model's error lies on the paired oracle: AbsRel and mean log(pred / gt) per LiDAR range bin, for the
-day render, the real night render and the synthetic (Φ_aug) night of the same frames (README.md, section 4).
+"""Where a model's error lies on the paired oracle: pixel-pooled AbsRel and log bias (mean ln(pred / gt)) per
+ground-truth range, for the day render, the real night render and the synthetic (Φ_aug) night of the same
+frames (README.md, section 4). The numbers are the evaluation's own (`score_oracle` under the dataset's
+protocol, `report.ranges.pooled_ranges`), as `depth_ranges.md` shows them for the test split.
 
-A mean log ratio below 0 is under-estimation, whose per-pixel AbsRel cannot exceed 1; over-estimation is
-unbounded. Predictions are upsampled to the LiDAR image bilinearly, as the evaluation does.
+A log bias below 0 is under-estimation, whose per-pixel AbsRel cannot exceed 1; over-estimation is unbounded.
 
 usage: night_errors.py <params.yaml> <raw dir> <index dir> <weights> [<out.tsv>]
 """
@@ -11,42 +12,33 @@ import sys
 import types
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import torch
-import torch.nn.functional as F
 
 from syn2real.config import load_params
+from syn2real.evaluation.baselines import protocol_for
 from syn2real.evaluation.loading import load_model
+from syn2real.report import analysis
+from syn2real.report.ranges import pooled_ranges
 from syn2real.stages import figures
 
-BINS = [(0, 5), (5, 10), (10, 20), (20, 40), (40, 80)]   # metres; 80 m is the nuScenes-like cap
 KEYS = [("day", "real"), ("night", "real"), ("night", "synthetic")]
 
 
-def log_ratios(frames, preds, key):
-    """(log(pred / gt), gt) over every valid LiDAR pixel of the oracle frames, for one (condition, kind)."""
-    ratios, depths = [], []
-    for i, d in preds[key].items():
-        gt = torch.from_numpy(frames[i].gt)
-        p = F.interpolate(d[None], size=gt.shape, mode="bilinear", align_corners=False)[0, 0]
-        m = (gt > 0.1) & (gt < BINS[-1][1])
-        ratios.append(torch.log(p[m] / gt[m]).numpy())
-        depths.append(gt[m].numpy())
-    return np.concatenate(ratios), np.concatenate(depths)
-
-
-def table(frames, preds):
-    rows = []
-    for key in KEYS:
-        lr, gt = log_ratios(frames, preds, key)
-        err = np.abs(np.exp(lr) - 1)
-        for lo, hi in [(0, BINS[-1][1])] + BINS:
-            s = (gt >= lo) & (gt < hi)
-            rows.append({"condition": key[0], "kind": key[1], "range_m": f"{lo}-{hi}", "share": s.mean(),
-                         "abs_rel": err[s].mean(), "log_ratio": lr[s].mean(),
-                         "abs_rel_contrib": err[s].sum() / len(err)})
-    return pd.DataFrame(rows)
+def table(scores) -> pd.DataFrame:
+    """Per (condition, kind) and range: share of the pixels, AbsRel, log bias and the range's share of the
+    condition's pixel-pooled AbsRel (`abs_rel_contrib`, summing to the `all` row's AbsRel)."""
+    out = []
+    for condition, kind in KEYS:
+        ranges = pooled_ranges(pd.DataFrame(scores[(condition, kind)]).assign(condition=condition))
+        share = ranges.pixels / ranges.pixels.sum()
+        ranges = ranges.assign(kind=kind, share=share, abs_rel_contrib=share * ranges.abs_rel)
+        total = {"condition": condition, "kind": kind, "range_m": "all", "pixels": ranges.pixels.sum(),
+                 "share": 1.0, "abs_rel": ranges.abs_rel_contrib.sum(),
+                 "log_bias": (share * ranges.log_bias).sum(), "abs_rel_contrib": ranges.abs_rel_contrib.sum()}
+        out += [pd.DataFrame([total]), ranges]
+    return pd.concat(out)[["condition", "kind", "range_m", "pixels", "share", "abs_rel", "log_bias",
+                           "abs_rel_contrib"]]
 
 
 if __name__ == "__main__":
@@ -56,7 +48,7 @@ if __name__ == "__main__":
     dataset = json.loads((Path(index) / "meta.json").read_text())["dataset"]
     args = types.SimpleNamespace(index=Path(index), raw=Path(raw), dataset=dataset)
     frames, preds, _ = figures.gap_stage(args, params, model, torch.device("cpu"))
-    out = table(frames, preds)
+    out = table(analysis.score_oracle(frames, preds, protocol_for(params, dataset)))
     print(out.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     if len(sys.argv) > 5:
         out.to_csv(sys.argv[5], sep="\t", index=False, float_format="%.4f")
