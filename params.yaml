@@ -178,8 +178,12 @@ world:
       # oracle): calibration/README.md, section 3.
       # nuScenes night is dark (weak low beams, unlit streets) with bright glaring vehicle lights and high gain;
       # nuScenes rain is light rain with a wet road, not a fog: thin haze, some sun, few streaks and drops.
+      # vehicle_lights 32 / glare 64 (was 12 / 24; 2026-12-24, calibration/README.md section 4, try `g64`):
+      # darkness alone caps night/day near 1.75 (the day model under-estimates range at night, AbsRel <= 1 per
+      # pixel); the bloom of oncoming lights misleads it into near over-estimation. Chosen by a rule written
+      # before the choice, on the paired oracle and train/val adverse scenes only (oracle 1.76, scenes 1.80).
       physics:                 # partial override of world.physics for this preset
-        night: {headlights: 20.0, gain: 12.0, city_lights: 0.0, vehicle_lights: 12.0, glare: 24.0, ambient: [0.0005, 0.000625, 0.001]}
+        night: {headlights: 20.0, gain: 12.0, city_lights: 0.0, vehicle_lights: 32.0, glare: 64.0, ambient: [0.0005, 0.000625, 0.001]}
         rain: {sun: 0.8, haze: 0.04, reflectance: 0.3, puddles: 0.1, streak_density: 0.5, droplets: [1, 4]}
     robotcar:                  # RobotCar-like: narrow Oxford-style terraces, day / night, other camera
       style: terrace
@@ -196,9 +200,13 @@ world:
       conditions: {day: 0.5, night: 0.5}
       # RobotCar night (Table 2: the day model's night AbsRel is 4.1x its day one) is far darker than nuScenes'
       # (Oxford back streets): fewer lamps, weaker beams, more gain. Not measured before the run (no RobotCar
-      # day model existed yet): a physical prior, checked afterwards by calibration.md.
+      # day model existed yet): a physical prior, checked afterwards by calibration.md. Then (2026-12-24,
+      # calibration/README.md section 4, try `rc_xg2`, chosen on the oracle and train/val scenes only): that night
+      # sat at the darkness bound (2.45 = a black frame), so an auto-exposed night instead (exposure 12x, gain
+      # 240: the noise of a 15x higher sensor gain) with the bloom of `g96` (vehicle_lights 48, glare 96): oracle
+      # 2.89, scenes 2.83; no try reached the >= 3 target.
       physics:
-        night: {headlights: 10.0, gain: 16.0, city_lights: 0.15, vehicle_lights: 6.0, glare: 12.0}
+        night: {headlights: 10.0, gain: 240.0, exposure: 12.0, city_lights: 0.15, vehicle_lights: 48.0, glare: 96.0}
     drivingstereo:             # DrivingStereo-like: wide Chinese ring road, rain / fog, test only
       style: highway
       scenes: 44               # 22 rain + 22 fog scenes, all test: 220 images per condition
