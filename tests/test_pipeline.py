@@ -153,12 +153,18 @@ def test_comparing_runs_with_dvc_experiments_and_snakemake_config(runs):
     assert list(metrics_diff) == ["reports/headline.json"], sorted(metrics_diff)  # headline only, one screen
     changed = {key for key in metrics_diff["reports/headline.json"] if "ra-full" in key}
     assert changed, f"no ra-full headline metric changed: {metrics_diff}"
-    for args in (["--only-changed", "--drop", r"^(data|models|reports|src|docs)(/|$)"],  # the README's commands
-                 ["--drop", ".*", "--keep", r"^(Experiment|Created|train_ra\.beta|table[14]/ra-full-.*\.night\.abs_rel)$"]):
+    # The README's commands: the first grows by one column per changed headline metric (no dependency hashes),
+    # the second is one screen however much changed.
+    for args, one_screen in ((["--only-changed", "--drop", r"^(data|models|reports|src|docs)(/|$)"], False),
+                             (["--drop", ".*", "--keep",
+                               r"^(Experiment|Created|train_ra\.beta|table[14]/ra-full-.*\.night\.abs_rel)$"], True)):
         table = subprocess.run(["dvc", "exp", "show", "--no-pager", *args], cwd=dvc_root, text=True, check=True,
                                capture_output=True, env={**ENV, "COLUMNS": "100000"}).stdout  # unclipped width
         assert "train_ra.beta" in table and "table1/ra-full-single." in table, table
-        assert max(map(len, table.splitlines())) <= 200, table
+        header = next(line for line in table.splitlines() if "Experiment" in line).split()
+        assert not [col for col in header if col.startswith(("data/", "models/", "src/", "docs/"))], header
+        if one_screen:
+            assert max(map(len, table.splitlines())) <= 200, table
     plots = run(["dvc", "plots", "diff", "--json"], dvc_root)
     assert "ra-full" in plots
     # Snakemake: --config overrides one key over params.yaml; the plan reruns only the readers of that key
