@@ -15,10 +15,12 @@ dag:
   # Synthetic-adaptation trainings: <dataset>-<variant><tag> -> variant (a key of train_sa.variants) and seed
   # tag. tag "": the plain-named run of train.seed, models/<ds>/<variant>; tag "-s<seed>": the replicate of
   # that seed, models/<ds>/<variant>-s<seed>. Replicates retrain SA -> RA from the one day model and prior; the tables print
-  # mean +- sample std over a run's seeds and claims.md bootstraps over them. `syn2real params seeds 2 3` writes
+  # mean +- sample std over a run's seeds and claims.md judges over them. `syn2real params seeds 2 3` writes
   # (or `syn2real params seeds` drops) the replicate entries of these tables and of evals; adding a seed adds
-  # stages and reruns nothing that already ran. One replicate seed is what the 90-min budget of the default
-  # DAG affords here (~17 min per seed).
+  # stages and reruns nothing that already ran. Default: seeds 2 and 3 of every chain the claims compare
+  # (nuScenes-like Table 4 + GAN, RobotCar-like md4all + ours), ~28 min per seed on a 2-core CPU, over the
+  # 90-min budget: with two seeds a third overturned the night verdicts (reports/experiments/test_size/
+  # README.md, section 2), and a claim is only as decided as its training noise allows.
   sa_runs:
     nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld, tag: ""}
     nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat, tag: ""}
@@ -28,6 +30,13 @@ dag:
     nuscenes-sa-ld-s2: {dataset: nuscenes, variant: sa-ld, tag: -s2}
     nuscenes-sa-feat-s2: {dataset: nuscenes, variant: sa-feat, tag: -s2}
     nuscenes-sa-cv-s2: {dataset: nuscenes, variant: sa-cv, tag: -s2}
+    robotcar-sa-ld-s2: {dataset: robotcar, variant: sa-ld, tag: -s2}
+    robotcar-sa-cv-s2: {dataset: robotcar, variant: sa-cv, tag: -s2}
+    nuscenes-sa-ld-s3: {dataset: nuscenes, variant: sa-ld, tag: -s3}
+    nuscenes-sa-feat-s3: {dataset: nuscenes, variant: sa-feat, tag: -s3}
+    nuscenes-sa-cv-s3: {dataset: nuscenes, variant: sa-cv, tag: -s3}
+    robotcar-sa-ld-s3: {dataset: robotcar, variant: sa-ld, tag: -s3}
+    robotcar-sa-cv-s3: {dataset: robotcar, variant: sa-cv, tag: -s3}
   # Real-adaptation trainings (keys of train_ra.variants), as sa_runs; each starts from the SA run
   # <dataset>-<train_ra.init_from><tag> (its own seed's).
   ra_runs:
@@ -39,6 +48,13 @@ dag:
     nuscenes-ra-plain-s2: {dataset: nuscenes, variant: ra-plain, tag: -s2}
     nuscenes-ra-cr-s2: {dataset: nuscenes, variant: ra-cr, tag: -s2}
     nuscenes-ra-full-s2: {dataset: nuscenes, variant: ra-full, tag: -s2}
+    nuscenes-ra-gan-s2: {dataset: nuscenes, variant: ra-gan, tag: -s2}
+    robotcar-ra-full-s2: {dataset: robotcar, variant: ra-full, tag: -s2}
+    nuscenes-ra-plain-s3: {dataset: nuscenes, variant: ra-plain, tag: -s3}
+    nuscenes-ra-cr-s3: {dataset: nuscenes, variant: ra-cr, tag: -s3}
+    nuscenes-ra-full-s3: {dataset: nuscenes, variant: ra-full, tag: -s3}
+    nuscenes-ra-gan-s3: {dataset: nuscenes, variant: ra-gan, tag: -s3}
+    robotcar-ra-full-s3: {dataset: robotcar, variant: ra-full, tag: -s3}
   # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
   # train split's median GT, and the untrained network, so "it learned" is a measured statement) are evaluated
   # on it.
@@ -74,9 +90,27 @@ dag:
     nuscenes-nuscenes-ra-cr-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi, tag: -s2}
     nuscenes-nuscenes-ra-full-single-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s2}
     nuscenes-nuscenes-ra-full-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s2}
+    nuscenes-nuscenes-ra-gan-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: -s2}
+    robotcar-robotcar-sa-ld-single-s2: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s2}
+    robotcar-robotcar-sa-cv-single-s2: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s2}
+    robotcar-robotcar-ra-full-single-s2: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s2}
     drivingstereo-nuscenes-sa-ld-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s2}
     drivingstereo-nuscenes-sa-cv-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s2}
     drivingstereo-nuscenes-ra-full-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s2}
+    nuscenes-nuscenes-sa-ld-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: -s3}
+    nuscenes-nuscenes-sa-feat-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: -s3}
+    nuscenes-nuscenes-sa-cv-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: -s3}
+    nuscenes-nuscenes-ra-plain-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-plain, frames: multi, tag: -s3}
+    nuscenes-nuscenes-ra-cr-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi, tag: -s3}
+    nuscenes-nuscenes-ra-full-single-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s3}
+    nuscenes-nuscenes-ra-full-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s3}
+    nuscenes-nuscenes-ra-gan-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: -s3}
+    robotcar-robotcar-sa-ld-single-s3: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s3}
+    robotcar-robotcar-sa-cv-single-s3: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s3}
+    robotcar-robotcar-ra-full-single-s3: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s3}
+    drivingstereo-nuscenes-sa-ld-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s3}
+    drivingstereo-nuscenes-sa-cv-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s3}
+    drivingstereo-nuscenes-ra-full-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s3}
 
 # Stage `generate`: the embedded procedural driving world (ignored when data.source is `real`).
 world:
@@ -409,6 +443,13 @@ tables:
   # 3.1-3.4x the image one's (reports/experiments/day_data/README.md, section 5), so image intervals are ~3x
   # too narrow. image reproduces the intervals of runs before 2026-12-22.
   bootstrap_unit: scene
+  # The claims' 95 % interval at two seeds or more: t (a seed term with S - 1 degrees of freedom plus the
+  # cluster-robust test-scene term, Student quantile at their Welch-Satterthwaite df; src/syn2real/report/
+  # seed_interval.py) | bootstrap (the percentile bootstrap over seeds x scenes of runs before 2026-12-24).
+  # Default t: over 2-3 seeds the bootstrap decides a null difference whenever all seeds agree in sign (50 % /
+  # 25 % when training noise dominates; tests/test_seed_interval.py), and on this world a third seed overturned
+  # four of its two-seed AbsRel verdicts (reports/experiments/test_size/README.md, section 2).
+  seed_interval: t
 
 # Stage `calibration`: is the embedded world calibrated to the paper's *problem* (not to its results)? The
 # converged baseline's adverse / day error ratios (Table 1 and 2 Manydepth rows) and the SA model's

@@ -98,9 +98,10 @@ def test_seed_replicate_entries_are_checked(raw, table, name, entry, needle):
 
 def test_replicate_seeds_are_read_from_the_run_tables(raw):
     shipped = validate_all(raw)["dag"]
-    assert replicate_seeds(shipped) == (2,)
-    assert {n for n, r in shipped.sa_runs.items() if r.tag} == {"nuscenes-sa-ld-s2", "nuscenes-sa-feat-s2",
-                                                                 "nuscenes-sa-cv-s2"}
+    assert replicate_seeds(shipped) == (2, 3)
+    assert {n for n, r in shipped.sa_runs.items() if r.tag} == {
+        f"{ds}-{v}-s{s}" for s in (2, 3) for ds, v in (("nuscenes", "sa-ld"), ("nuscenes", "sa-feat"),
+                                                      ("nuscenes", "sa-cv"), ("robotcar", "sa-ld"), ("robotcar", "sa-cv"))}
 
 
 def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tmp_path, repo_root, capsys):
@@ -126,9 +127,10 @@ def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tm
     with pytest.raises(ParamsError, match="not plain runs"):
         params_tool.main(["seeds", "2", "--runs", "nuscenes-ra-xx", "--params", str(path)])
     assert path.read_text() == before  # a refused request changes nothing
-    params_tool.main(["seeds", "2", "--runs", *(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "sa-cv", "ra-plain",
-                                                                              "ra-cr", "ra-full")),
-                      "--params", str(path)])
+    shipped_runs = [*(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "ra-plain", "ra-cr", "ra-full", "ra-gan")),
+                    "robotcar-sa-ld", "robotcar-ra-full"]
+    params_tool.main(["seeds", "--params", str(path)])  # entries kept stay in place: from none, the shipped order
+    params_tool.main(["seeds", "2", "3", "--runs", *shipped_runs, "--params", str(path)])
     assert path.read_text() == original
 
 

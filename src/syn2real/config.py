@@ -503,6 +503,7 @@ class EvaluateParams:
 class TablesParams:
     bootstrap_resamples: Annotated[Int, Field(ge=100)]
     bootstrap_unit: Literal["scene", "image"]
+    seed_interval: Literal["t", "bootstrap"]
 
 
 @section

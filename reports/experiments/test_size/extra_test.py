@@ -89,11 +89,12 @@ def claims_table(args: argparse.Namespace) -> None:
 
     params = load_params(args.params)
     tables = params["tables"]
+    interval = args.interval or tables.seed_interval
     frame = claims.claims_frame(args.metrics, condition_groups_for(params["data"].source),
                                 replicate_seeds(params["dag"]), tables.bootstrap_resamples, args.models,
-                                params["train"].seed, tables.bootstrap_unit)
+                                params["train"].seed, tables.bootstrap_unit, interval=interval)
     args.out.mkdir(parents=True, exist_ok=True)
-    for ext, text in claims.render(frame, tables.bootstrap_resamples, tables.bootstrap_unit).items():
+    for ext, text in claims.render(frame, tables.bootstrap_resamples, tables.bootstrap_unit, interval).items():
         (args.out / f"claims.{ext}").write_text(text)
     print(claims.summary(frame))
 
@@ -133,6 +134,7 @@ def main() -> None:
     c.add_argument("--models", type=Path, required=True)
     c.add_argument("--out", type=Path, required=True)
     c.add_argument("--params", default="params.yaml")
+    c.add_argument("--interval", choices=["t", "bootstrap"], help="override params tables.seed_interval")
     k = sub.add_parser("compare")
     k.add_argument("csv", type=Path, nargs="+")
     k.add_argument("--names", nargs="+", required=True)

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # More night / rain test scenes for the models of a finished default run (README.md here).
 #   RUN=<a clone holding a full default `dvc repro`> EXP=<scratch> bash run.sh
-# N night + N rain fresh scenes (default 40 each), every nuScenes-like multi-frame model the claims compare
-# evaluated on them, then the claims on test + extra scenes and on the extra scenes alone.
+# N night + N rain fresh scenes (default 40 each), every nuScenes-like model of the run (each seed) evaluated
+# multi-frame on them, then the claims on test + extra scenes and on the extra scenes alone.
 set -euo pipefail
 : "${RUN:?folder of a finished default run}" "${EXP:?scratch folder}"
 N=${N:-40}
@@ -11,8 +11,9 @@ export DVC_NO_ANALYTICS=1
 cd "$RUN"
 [ -f "$EXP/extra/index/test.csv" ] || python "$here/extra_test.py" render --out "$EXP/extra" --night "$N" --rain "$N"
 mkdir -p "$EXP/metrics/nuscenes"
-for run in day sa-ld sa-feat sa-cv ra-plain ra-cr ra-full ra-gan sa-ld-s2 sa-feat-s2 sa-cv-s2 ra-plain-s2 ra-cr-s2 ra-full-s2; do
-  base=${run%-s2}; tag=${run#"$base"}
+# Every nuScenes-like model of the run (all seeds): the claims compare their multi-frame evaluations.
+for run in $(ls models/nuscenes); do
+  base=$(sed -E 's/-s[0-9]+$//' <<< "$run"); tag=${run#"$base"}
   out="$EXP/metrics/nuscenes/nuscenes-$base-multi$tag.json"
   [ -f "$out" ] || syn2real evaluate --test nuscenes --split test --index "$EXP/extra/index" \
       --weights "models/nuscenes/$run" --frames multi --out "$out" | tail -4

@@ -21,7 +21,12 @@ Signs: our difference is baseline - ours (positive: ours has the lower error), t
 (seed, image) pairs; relative = difference / mean baseline value, in percent. The paper's difference is the same
 relative quantity on its published per-condition means, (baseline - ours) / baseline.
 
-Interval: a paired bootstrap over seeds and images together. Per resample, draw the seeds with replacement
+Interval (params `tables.seed_interval`): at two seeds or more, by default (``t``) the seed x scene t interval
+of `seed_interval` (a seed term with S - 1 degrees of freedom plus a cluster-robust scene term, Student
+quantile at their Welch-Satterthwaite degrees of freedom): the percentile bootstrap below decides a null
+difference whenever all seeds agree in sign (50 % of the time at two seeds when training noise dominates), so it
+is kept as the option ``bootstrap``. With one seed, and with ``bootstrap``: a paired bootstrap over seeds and
+images together. Per resample, draw the seeds with replacement
 from those both runs were evaluated at, draw the test images with replacement (one draw, shared by both runs
 and by every drawn seed; images are paired by ``index``), and take the mean of baseline - ours over the drawn
 (seed, image) pairs; the 95 % interval is the 2.5 / 97.5 percentiles. The images are drawn as params
@@ -40,6 +45,8 @@ at n seeds is 1.96 * sqrt(s2_seed / n + s2_img / N); it falls below |d| for n > 
 s2_img / N). The image term does not shrink with more seeds (the test images stay the same), so where
 d**2 / 1.96**2 <= s2_img / N no number of seeds suffices; the row then names the test units that would, at
 unlimited seeds: N > 1.96**2 * s2_img / d**2, a lower bound. One seed gives no s2_seed: "n/a (one seed)".
+With ``tables.seed_interval: t`` the count is that of the t interval instead (`seed_interval.seeds_to_decide`:
+its Student quantile at the degrees of freedom n seeds would give, so small counts are not underestimated).
 """
 
 from __future__ import annotations
@@ -55,6 +62,7 @@ import pandas as pd
 
 from syn2real.report import convergence
 from syn2real.report.published import published_value
+from syn2real.report.seed_interval import seed_scene_t_interval, seeds_to_decide, variance_terms
 from syn2real.report.significance import resample_weights, scene_labels, weighted_means
 from syn2real.report.specs import TABLES, RowSpec, TableSpec
 from syn2real.report.tables import metrics_file
@@ -206,13 +214,16 @@ def seed_image_bootstrap(diff: np.ndarray, resamples: int = RESAMPLES, seed: int
     return float(diff.mean()), float(low), float(high)
 
 
-def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None = None) -> str:
-    """Seeds at which the interval's half-width would fall below |difference| (module docstring's formula).
+def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None = None, interval: str = "bootstrap"
+                 ) -> str:
+    """Seeds at which the interval's half-width would fall below |difference| (module docstring's formula;
+    ``interval: t``: that of the t interval, `seed_interval.seeds_to_decide`).
 
     Args:
         diff: baseline - ours, (S seeds, N images).
         z: normal quantile of the interval.
         clusters: (N,) scene of each image: the image term then uses the per-scene mean differences.
+        interval: params tables.seed_interval, ``t`` or ``bootstrap``.
 
     Returns:
         A count (at least one more seed than now), ``"n/a (one seed)"`` or ``"never at N images (≥ M at
@@ -221,6 +232,8 @@ def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None =
     n_seeds = diff.shape[0]
     if n_seeds < 2:
         return "n/a (one seed)"
+    if interval == "t":
+        return _seeds_needed_t(diff, z, clusters)
     units, noun = (diff, "images") if clusters is None else (_cluster_means(diff, clusters), "scenes")
     n_units = units.shape[1]
     s2_seed = float(diff.mean(1).var(ddof=1))
@@ -233,6 +246,19 @@ def seeds_needed(diff: np.ndarray, z: float = Z95, clusters: np.ndarray | None =
         # The test data that would suffice once seeds are many (s2_seed / n -> 0): a lower bound on its size.
         return f"never at {n_units} {noun} (≥ {math.floor(s2_img * z ** 2 / mean2) + 1} at many seeds)"
     return str(max(math.floor(s2_seed / room) + 1, n_seeds + 1))
+
+
+def _seeds_needed_t(diff: np.ndarray, z: float, clusters: np.ndarray | None) -> str:
+    """`seeds_needed` for the t interval: a count, or "never at K scenes (≥ M at many seeds)" with M the test
+    scenes (images) at which the scene term alone would be narrow enough, a lower bound."""
+    needed = seeds_to_decide(diff, clusters)
+    if needed is not None:
+        return str(needed)
+    _, v_scene, _, n_units = variance_terms(diff, clusters)
+    noun, mean2 = ("images" if clusters is None else "scenes"), float(diff.mean()) ** 2
+    if mean2 == 0:
+        return f"never at {n_units} {noun}"
+    return f"never at {n_units} {noun} (≥ {math.floor(v_scene * n_units * z ** 2 / mean2) + 1} at many seeds)"
 
 
 def _cluster_means(diff: np.ndarray, clusters: np.ndarray) -> np.ndarray:
@@ -281,17 +307,29 @@ def flag_text(status: Mapping[str, Mapping[int | None, str]], train_seed: int) -
     return ""
 
 
+def interval_of(diff: np.ndarray, resamples: int, clusters: np.ndarray | None = None,
+                interval: str = "t") -> tuple[float, float, float]:
+    """``(mean, low, high)`` of baseline - ours: `seed_interval.seed_scene_t_interval` (``interval: t``, two
+    seeds or more) or the seed x image percentile bootstrap (``bootstrap``; always with one seed)."""
+    if interval == "t" and diff.shape[0] > 1:
+        return seed_scene_t_interval(diff, clusters)
+    if interval not in ("t", "bootstrap"):
+        raise ValueError(f"unknown interval {interval!r}; use 't' or 'bootstrap' (params tables.seed_interval)")
+    return seed_image_bootstrap(diff, resamples, clusters=clusters)
+
+
 def measure(diff: np.ndarray, baseline: np.ndarray, lower: bool, resamples: int,
-            clusters: np.ndarray | None = None) -> dict:
-    """Our difference (absolute and relative), its interval, the verdict and the seeds needed
+            clusters: np.ndarray | None = None, interval: str = "t") -> dict:
+    """Our difference (absolute and relative), its interval (`interval_of`), the verdict and the seeds needed
     (`clusters`: the images' scenes for the scene bootstrap, None for the image one)."""
-    mean, low, high = seed_image_bootstrap(diff, resamples, clusters=clusters)
+    mean, low, high = interval_of(diff, resamples, clusters, interval)
     judged = verdict(low, high, lower)
     base_mean = float(baseline.mean())
     return {"our_diff": mean, "our_diff_pct": 100.0 * mean / base_mean if base_mean else math.nan,
             "ci_low": low, "ci_high": high, "n_seeds": diff.shape[0], "n_images": diff.shape[1],
             "n_scenes": diff.shape[1] if clusters is None else len(set(clusters)),
-            "verdict": judged, "seeds_needed": seeds_needed(diff, clusters=clusters) if judged == UNRESOLVED else ""}
+            "verdict": judged,
+            "seeds_needed": seeds_needed(diff, clusters=clusters, interval=interval) if judged == UNRESOLVED else ""}
 
 
 def _not_measured() -> dict:
@@ -301,7 +339,7 @@ def _not_measured() -> dict:
 
 def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: Sequence[int | None],
                   resamples: int = RESAMPLES, models_dir: Path | None = None, train_seed: int = 0,
-                  unit: str = "scene") -> list[dict]:
+                  unit: str = "scene", interval: str = "t") -> list[dict]:
     """The claim judged per condition of its table and per metric (`METRICS`).
 
     Args:
@@ -313,6 +351,7 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
         models_dir: folder of the runs' train.json (None: convergence unknown).
         train_seed: params train.seed, the name of seed None in the output.
         unit: what the bootstrap draws, ``scene`` or ``image`` (params tables.bootstrap_unit).
+        interval: ``t`` or ``bootstrap`` at two seeds or more (params tables.seed_interval; `interval_of`).
 
     Returns:
         One record per (condition, metric); verdict "not run" where either run lacks per-image metrics.
@@ -335,7 +374,7 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
                 rec.update(_not_measured())
             else:
                 _, diff, baseline, scenes = found
-                rec.update(measure(diff, baseline, claim.lower, resamples, scenes))
+                rec.update(measure(diff, baseline, claim.lower, resamples, scenes, interval))
             rec.update({"seeds": _seed_names(found[0], train_seed) if found else "",
                         "ours_convergence": convergence.combine(status["ours"].values()),
                         "baseline_convergence": convergence.combine(status["baseline"].values()),
@@ -346,11 +385,11 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
 
 def claims_frame(metrics_dir: Path, groups: Groups, replicate_seeds: Sequence[int] = (),
                  resamples: int = RESAMPLES, models_dir: Path | None = None, train_seed: int = 0,
-                 unit: str = "scene", claims: Sequence[PaperClaim] = CLAIMS) -> pd.DataFrame:
+                 unit: str = "scene", claims: Sequence[PaperClaim] = CLAIMS, interval: str = "t") -> pd.DataFrame:
     """Every claim as one frame: the plain-named runs (train.seed) and their ``-s<seed>`` replicates."""
     seeds: list[int | None] = [None, *replicate_seeds]
     return pd.DataFrame.from_records([rec for claim in claims for rec in claim_records(
-        claim, metrics_dir, groups, seeds, resamples, models_dir, train_seed, unit)])
+        claim, metrics_dir, groups, seeds, resamples, models_dir, train_seed, unit, interval)])
 
 
 def _counts(frame: pd.DataFrame, metric: str) -> str:
@@ -400,43 +439,69 @@ MD_HEADER = ("| Table | Claim | Ours | Baseline | Condition | Paper's Δ | Our �
              "Images / scenes | Verdict | Seeds needed | Flag |")
 
 
-def how_to_read(resamples: int, unit: str = "scene") -> list[str]:
-    """The reading guide under the summary: signs, interval, verdict, seeds needed."""
+def _interval_text(resamples: int, unit: str, interval: str) -> str:
     drawn = ("whole test scenes with replacement (every image of a drawn scene; the frames of one scene are "
              "not independent)" if unit == "scene" else "the images with replacement")
+    boot = (f"paired bootstrap over seeds and test images together, {resamples} resamples "
+            "(seed 0). Each resample draws the seeds with replacement from those both runs were evaluated at, and "
+            f"{drawn} (one draw shared by both runs and every drawn seed, images paired by `index`; params "
+            "`tables.bootstrap_unit`), and takes the mean of baseline - ours over the drawn (seed, image) pairs. With "
+            "one seed it reduces to the bootstrap of significance.md (same numbers): it then measures test-image "
+            "noise only, not training noise.")
+    if interval == "bootstrap":
+        return f"- **95 % interval** (`tables.seed_interval: bootstrap`): {boot}"
+    clusters = "test scenes" if unit == "scene" else "test images"
+    return ("- **95 % interval** (`tables.seed_interval: t`): with two seeds or more, mean ± t · sqrt(V), V = the "
+            f"variance of the per-seed means / S (training noise) + the cluster-robust variance over the {clusters} "
+            "of the seed-averaged differences (test noise), t the Student quantile at their Welch-Satterthwaite "
+            "degrees of freedom (at two seeds dominated by training noise: 1, t = 12.7). A percentile bootstrap over "
+            "2-3 seeds excludes 0 whenever every seed agrees in sign, so it decides a null difference far more often "
+            f"than 5 % (src/syn2real/report/seed_interval.py). With one seed: {boot}")
+
+
+def _seeds_needed_text(interval: str) -> str:
+    if interval == "t":
+        return ("- **Seeds needed** (unresolved rows): the smallest n (at least one more than now) at which the t "
+                "interval above would exclude 0, were the seed variance and the test-scene term as measured: "
+                "mean ± t(df(n)) · sqrt(s2_seed / n + V_scene) with s2_seed the sample variance of the per-seed mean "
+                "differences. The scene term does not shrink with seeds (the test set stays the same): where it "
+                "alone is too wide the row says \"never at N scenes\" (images with the image unit: more test data "
+                "needed), with the N at which it would not be at unlimited seeds, N > 1.96² · N · V_scene / Δ² (a "
+                "lower bound). One seed has no between-seed variance: \"n/a (one seed)\".")
+    return ("- **Seeds needed** (unresolved rows): the smallest n with 1.96 * sqrt(s2_seed / n + s2_img / N) < |Δ|, "
+            "i.e. n > s2_seed / (Δ² / 1.96² - s2_img / N), where s2_seed is the sample variance of the per-seed "
+            "mean differences, s2_img the within-seed variance of the per-image (scene unit: per-scene mean) "
+            "differences (mean over seeds) and N the images (scenes) now; at least one more seed than now. The "
+            "image term does not shrink with seeds (the test images stay the same): where Δ² / 1.96² <= s2_img / N "
+            "it says \"never at N images\" (or scenes: more test data needed), with the N that would suffice at "
+            "unlimited seeds, N > 1.96² s2_img / Δ² (a lower bound). One seed has no between-seed variance: "
+            "\"n/a (one seed)\".")
+
+
+def how_to_read(resamples: int, unit: str = "scene", interval: str = "t") -> list[str]:
+    """The reading guide under the summary: signs, interval, verdict, seeds needed."""
     return [
         "How to read it:", "",
         "- **Δ = baseline - ours**, so positive means ours has the lower error; *rel.* divides by the baseline's "
         "mean. The paper's Δ is the same relative difference of its published per-condition means on the real "
         "datasets, (baseline - ours) / baseline; \"(against the claim)\" marks a condition where the paper's own "
         "numbers go the other way. Raw metric scale.",
-        f"- **95 % interval**: paired bootstrap over seeds and test images together, {resamples} resamples "
-        "(seed 0). Each resample draws the seeds with replacement from those both runs were evaluated at, and "
-        f"{drawn} (one draw shared by both runs and every drawn seed, images paired by `index`; params "
-        "`tables.bootstrap_unit`), and takes the mean of baseline - ours over the drawn (seed, image) pairs. With "
-        "one seed it reduces to the bootstrap of significance.md (same numbers): it then measures test-image "
-        "noise only, not training noise.",
+        _interval_text(resamples, unit, interval),
         "- **Verdict**: *holds* when the whole interval is on the claim's side (every claim says ours has the "
         "lower error, except \"L_feat raises the error of SA\"), *fails* when it is wholly on the other side, "
         "*unresolved* when it contains 0, *not run* without both runs' per-image metrics.",
-        "- **Seeds needed** (unresolved rows): the smallest n with 1.96 * sqrt(s2_seed / n + s2_img / N) < |Δ|, "
-        "i.e. n > s2_seed / (Δ² / 1.96² - s2_img / N), where s2_seed is the sample variance of the per-seed "
-        "mean differences, s2_img the within-seed variance of the per-image (scene unit: per-scene mean) "
-        "differences (mean over seeds) and N the images (scenes) now; at least one more seed than now. The "
-        "image term does not shrink with seeds (the test images stay the same): where Δ² / 1.96² <= s2_img / N "
-        "it says \"never at N images\" (or scenes: more test data needed), with the N that would suffice at "
-        "unlimited seeds, N > 1.96² s2_img / Δ² (a lower bound). One seed has no between-seed variance: "
-        "\"n/a (one seed)\".",
+        _seeds_needed_text(interval),
         "- **Flag**: UNCONVERGED names the model and seeds whose train.json has `convergence.converged` false; "
         "\"convergence unknown\" where train.json or the key is missing.",
         "- Table 4 pairs: each step vs the row it builds on, except SA+L_cv vs SA (L_feat and L_cv are "
         "alternatives), plus the overall SA+L_cv+RA+CR+L_KL vs SA.", ""]
 
 
-def render(frame: pd.DataFrame, resamples: int = RESAMPLES, unit: str = "scene") -> dict[str, str]:
+def render(frame: pd.DataFrame, resamples: int = RESAMPLES, unit: str = "scene",
+           interval: str = "t") -> dict[str, str]:
     """``{"md": ..., "csv": ...}``: the summary, the reading guide, then one table per metric."""
     lines = ["# Claims of the paper: holds, fails or unresolved", "", summary(frame), "",
-             *how_to_read(resamples, unit)]
+             *how_to_read(resamples, unit, interval)]
     for metric in METRICS:
         sub = frame[frame["metric"] == metric]
         lines += [f"## {HEADERS[metric]}{' (primary)' if metric == 'abs_rel' else ''}", "", MD_HEADER,

@@ -55,19 +55,21 @@ def condition_groups_for(source: str):
 
 def write_tables(metrics_dir: Path, out_dir: Path, replicate_seeds: tuple[int, ...], source: str,
                  resamples: int, models_dir: Path | None = None, train_seed: int = 0,
-                 unit: str = "scene") -> list[Path]:
+                 unit: str = "scene", interval: str = "t") -> list[Path]:
     """Every table as .md, .tex and .csv plus the paired-bootstrap comparisons (significance.md / .csv), the
     verdict for every claim (claims.md / .csv) and the error by depth range (depth_ranges.md / .csv), as one
     atomic folder (it replaces `out_dir`); returns the paths. `models_dir` holds the runs' train.json (None:
     convergence unknown); `train_seed` (params train.seed) names the plain-named runs' seed; `unit` (params
-    tables.bootstrap_unit) is what the bootstraps resample, ``scene`` or ``image``."""
+    tables.bootstrap_unit) is what the bootstraps resample, ``scene`` or ``image``; `interval` (params
+    tables.seed_interval) is the claims' interval at two seeds or more, ``t`` or ``bootstrap``."""
     files = {f"{spec.name}.{ext}": text for spec in TABLES
              for ext, text in build_table(spec, metrics_dir, replicate_seeds, source, models_dir).items()}
     groups = condition_groups_for(source)
     frame = significance_frame(metrics_dir, groups, resamples, unit)
     files.update({f"significance.{ext}": text for ext, text in render(frame, resamples, unit).items()})
-    verdicts = claims.claims_frame(metrics_dir, groups, replicate_seeds, resamples, models_dir, train_seed, unit)
-    files.update({f"claims.{ext}": text for ext, text in claims.render(verdicts, resamples, unit).items()})
+    verdicts = claims.claims_frame(metrics_dir, groups, replicate_seeds, resamples, models_dir, train_seed, unit,
+                                   interval=interval)
+    files.update({f"claims.{ext}": text for ext, text in claims.render(verdicts, resamples, unit, interval).items()})
     by_range = ranges.render(ranges.range_frame(metrics_dir, groups))
     files.update({f"depth_ranges.{ext}": text for ext, text in by_range.items()})
     with atomic_path(out_dir, directory=True) as tmp:
@@ -88,7 +90,7 @@ def main(argv: list[str]) -> int:
     models_dir = Path(args.models) if args.models else None
     for path in write_tables(metrics_dir, out_dir, replicate_seeds(params["dag"]), params["data"].source,
                              params["tables"].bootstrap_resamples, models_dir, params["train"].seed,
-                             params["tables"].bootstrap_unit):
+                             params["tables"].bootstrap_unit, params["tables"].seed_interval):
         print(f"wrote {path}")
     if args.calibration:
         rows = calibration.calibration_rows(params, metrics_dir)
