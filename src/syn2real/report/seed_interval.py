@@ -24,6 +24,7 @@ min(S - 1, K - 1) and S + K - 2. With images as the unit every image is its own 
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 
 import numpy as np
 
@@ -44,11 +45,11 @@ def student_t_cdf(x: float, df: float) -> float:
 
 
 def student_t_quantile(p: float, df: float) -> float:
-    """x with P(T <= x) = p (0.5 <= p < 1), by bisection on `student_t_cdf`; df >= 1e6 uses the normal."""
+    """x with P(T <= x) = p (0.5 <= p < 1), by bisection on `student_t_cdf`; df >= 1e6 (or inf) uses the normal."""
     if not 0.5 <= p < 1.0:
         raise ValueError(f"p must be in [0.5, 1), got {p}")
     if df >= 1e6:
-        return math.sqrt(2.0) * _erfinv(2 * p - 1)
+        return NormalDist().inv_cdf(p)
     low, high = 0.0, 1.0
     while student_t_cdf(high, df) < p:
         low, high = high, 2 * high
@@ -56,14 +57,6 @@ def student_t_quantile(p: float, df: float) -> float:
         mid = (low + high) / 2
         low, high = (mid, high) if student_t_cdf(mid, df) < p else (low, mid)
     return (low + high) / 2
-
-
-def _erfinv(y: float) -> float:
-    """Inverse error function by Newton steps on math.erf (the normal limit of the t quantile)."""
-    x = 0.0
-    for _ in range(50):
-        x -= (math.erf(x) - y) / (2 / math.sqrt(math.pi) * math.exp(-x * x))
-    return x
 
 
 def variance_terms(diff: np.ndarray, clusters: np.ndarray | None = None) -> tuple[float, float, int, int]:
@@ -114,7 +107,7 @@ def seed_scene_t_interval(diff: np.ndarray, clusters: np.ndarray | None = None,
         raise ValueError(f"need a non-empty (seeds, images) array, got shape {diff.shape}")
     v_seed, v_scene, n_seeds, n_scenes = variance_terms(diff, clusters)
     dof = satterthwaite_df(v_seed, v_scene, n_seeds, n_scenes)
-    half = student_t_quantile(0.5 + level / 2, min(dof, 1e6)) * math.sqrt(v_seed + v_scene)
+    half = student_t_quantile(0.5 + level / 2, dof) * math.sqrt(v_seed + v_scene)
     mean = float(diff.mean())
     return mean, mean - half, mean + half
 
@@ -134,7 +127,7 @@ def seeds_to_decide(diff: np.ndarray, clusters: np.ndarray | None = None, level:
 
     def half_width(n: int) -> float:
         dof = satterthwaite_df(s2_seed / n, v_scene, n, n_scenes)
-        return student_t_quantile(p, min(dof, 1e6)) * math.sqrt(s2_seed / n + v_scene)
+        return student_t_quantile(p, dof) * math.sqrt(s2_seed / n + v_scene)
 
     if half_width(most) >= target:
         return None
