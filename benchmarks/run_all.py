@@ -65,6 +65,8 @@ def _full(device: str) -> list[Step]:
             "--table", "train_step_large"), best_env=True)]),
         *([] if gpu else [Step("profile", "profile_train.py", ("--size", "64x192", "--steps", "2"), best_env=True)]),
         Step("eval", "bench_eval.py", ("--repeats", "5", *dev), best_env=True),
+        # the stages' OpenMP wait policy (cli.py: PASSIVE) against spinning, quiet and beside a busy process
+        *([] if gpu else [Step("wait_policy", "bench_wait_policy.py", ("--steps", "5", "--loads", "0,1"))]),
         Step("dvc", "bench_dvc.py", ("--repeats", "3")),
     ]
 

@@ -8,6 +8,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import bench_train  # noqa: E402
+import bench_wait_policy  # noqa: E402
+import pytest  # noqa: E402
+from common import child_env  # noqa: E402
 
 
 def test_interleaved_medians_alternate_and_take_each_median(monkeypatch):
@@ -36,3 +39,16 @@ def test_partial_run_keeps_the_earlier_summary_rows_of_steps_it_did_not_run(tmp_
     assert merged == [["world", "ok", "14.4", "", "w"], ["train", "ok", "433.3", "", "t"], ["dvc", "ok", 97.0, "", "d"]]
     assert run_all.with_earlier_rows([["eval", "ok", 1.0, "", "e"]], tmp_path / "missing.tsv", columns) == \
         [["eval", "ok", 1.0, "", "e"]]
+
+
+def test_wait_settings_map_to_the_libgomp_variables(monkeypatch):
+    monkeypatch.setenv("OMP_WAIT_POLICY", "PASSIVE")  # as a syn2real command would have it
+    monkeypatch.setenv("GOMP_SPINCOUNT", "7")
+    default = child_env(bench_wait_policy.setting_env("default"))
+    assert "OMP_WAIT_POLICY" not in default and "GOMP_SPINCOUNT" not in default
+    spin = child_env(bench_wait_policy.setting_env("10000"))
+    assert spin["GOMP_SPINCOUNT"] == "10000" and "OMP_WAIT_POLICY" not in spin
+    active = child_env(bench_wait_policy.setting_env("active"))
+    assert active["OMP_WAIT_POLICY"] == "ACTIVE" and "GOMP_SPINCOUNT" not in active
+    with pytest.raises(SystemExit, match="unknown wait setting 'spin'"):
+        bench_wait_policy.setting_env("spin")

@@ -22,11 +22,14 @@ T4 = next(s for s in TABLES if s.name == "table4")
 CONDITIONS = ["night"] * 6 + ["rain"] * 6
 
 
-def _tsv(root: Path, run: str, abs_rel, seed: int | None = None, conditions=CONDITIONS) -> None:
-    """Per-image metrics of nuscenes-<run>-multi[-s<seed>] (RMSE = 10 x AbsRel)."""
+def _tsv(root: Path, run: str, abs_rel, seed: int | None = None, conditions=CONDITIONS, median=None) -> None:
+    """Per-image metrics of nuscenes-<run>-multi[-s<seed>] (RMSE = 10 x AbsRel; median-scaled AbsRel
+    `median`, default AbsRel itself; "absent" leaves the column out, as evaluations before it had)."""
     abs_rel = np.asarray(abs_rel, dtype=float)
     frame = pd.DataFrame({"index": np.arange(abs_rel.size), "scene": [f"s{i // 2}" for i in range(abs_rel.size)],
                           "condition": conditions, "abs_rel": abs_rel, "rmse": 10 * abs_rel})
+    if not (isinstance(median, str) and median == "absent"):
+        frame["abs_rel_median"] = abs_rel if median is None else np.asarray(median, dtype=float)
     path = root / "nuscenes" / f"nuscenes-{run}-multi{'' if seed is None else f'-s{seed}'}.tsv"
     path.parent.mkdir(parents=True, exist_ok=True)
     frame.to_csv(path, sep="\t", index=False)
@@ -65,6 +68,30 @@ def test_uniformly_better_by_a_tenth_holds_with_a_point_interval(tmp_path):
     assert rec["ci_high"] == pytest.approx(0.1) and rec["verdict"] == "holds" and rec["seeds_needed"] == ""
     assert (rec["n_seeds"], rec["seeds"]) == (3, "1, 2, 3")
     assert recs[("rain", "rmse")]["our_diff"] == pytest.approx(1.0)
+
+
+def test_a_pure_scale_difference_decides_the_raw_claim_but_not_the_median_scaled_view(tmp_path):
+    """Ours predicts the same structure at a better global scale: raw AbsRel lower by 0.1 on every image,
+    median-scaled AbsRel identical, so the secondary view reads a zero difference."""
+    rng = np.random.default_rng(1)
+    for seed in (None, 2, 3):
+        structure = rng.uniform(0.15, 0.3, 12)
+        _tsv(tmp_path, "sa-ld", structure + 0.1, seed, median=structure)
+        _tsv(tmp_path, "sa-cv", structure, seed, median=structure)
+    recs = _records(tmp_path, seeds=(None, 2, 3))
+    assert recs[("night", "abs_rel")]["verdict"] == "holds"
+    assert recs[("night", "abs_rel")]["our_diff"] == pytest.approx(0.1)
+    median = recs[("night", "abs_rel_median")]
+    assert (median["our_diff"], median["ci_low"], median["ci_high"], median["verdict"]) == (0, 0, 0, "unresolved")
+    assert median["paper_diff_pct"] is None  # the paper publishes no median-scaled numbers
+
+
+def test_per_image_tables_without_the_median_column_leave_that_view_not_run(tmp_path):
+    _tsv(tmp_path, "sa-ld", np.full(12, 0.3), median="absent")
+    _tsv(tmp_path, "sa-cv", np.full(12, 0.2), median="absent")
+    recs = _records(tmp_path)
+    assert recs[("rain", "abs_rel")]["verdict"] == "holds"
+    assert recs[("rain", "abs_rel_median")]["verdict"] == "not run"
 
 
 def test_seeds_are_resampled_so_opposite_seeds_leave_the_claim_unresolved():
@@ -123,7 +150,7 @@ def test_claims_and_paper_differences():
 
 def test_missing_runs_are_not_run_and_the_paper_side_is_reported(tmp_path):
     frame = claims.claims_frame(tmp_path, condition_groups, resamples=200)
-    assert (frame["verdict"] == "not run").all() and len(frame) == 2 * sum(
+    assert (frame["verdict"] == "not run").all() and len(frame) == len(claims.METRICS) * sum(
         len(claims.resolve(c)[0].conditions) for c in claims.CLAIMS)
     kl_rain = frame[(frame["claim"] == "L_KL lowers the error of SA+L_cv+RA+CR") & (frame["condition"] == "rain")
                     & (frame["metric"] == "abs_rel")].iloc[0]
@@ -207,7 +234,8 @@ def test_stage_writes_claims_with_the_summary(tmp_path):
     assert ("| table4 | L_cv lowers the error of SA | SA+L_cv | SA | night | +3.0 % | +0.1000 (+33.3 %) | "
             "[+0.1000, +0.1000] | 1 (1) | 6 | **holds** | - | UNCONVERGED: ours seed 1 |")  # train.seed 1 in md
     csv = pd.read_csv(tmp_path / "tables" / "claims.csv")
-    assert set(csv["metric"]) == {"abs_rel", "rmse"} and len(csv) == 2 * n
+    assert set(csv["metric"]) == {"abs_rel", "rmse", "abs_rel_median"} and len(csv) == 3 * n
+    assert f"on median-scaled AbsRel (secondary, scale removed), {n} rows: 2 holds" in md
     assert math.isclose(csv.loc[(csv["verdict"] == "holds") & (csv["metric"] == "rmse"), "our_diff"].iloc[0], 1.0)
 
 

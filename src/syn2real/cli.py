@@ -57,8 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     if name not in COMMANDS:
         print(f"syn2real: unknown command '{name}'.\n\n{_usage()}", file=sys.stderr)
         return 2
-    # Busy-waiting OpenMP threads make small tensor ops ~50x slower on a shared 2-core machine; must be set
-    # before torch is imported. Export OMP_WAIT_POLICY=ACTIVE to override on a dedicated box.
+    # OpenMP threads that spin while they wait make the step 1.6-2.2x slower beside one busy process and only
+    # 1.1-1.4x faster on a quiet 2-core machine (reports/benchmarks/wait_policy.tsv), so waiting threads sleep.
+    # Must be set before torch is imported. On a dedicated quiet machine export GOMP_SPINCOUNT=300000
+    # (libgomp's own default spin, which takes precedence over this) or OMP_WAIT_POLICY=ACTIVE.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     module = importlib.import_module(COMMANDS[name][0])
     start = time.perf_counter()

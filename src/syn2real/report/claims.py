@@ -69,9 +69,13 @@ from syn2real.report.tables import metrics_file
 
 RESAMPLES = 10_000
 Z95 = 1.959964  # two-sided 95 % normal quantile, for the seeds-needed estimate
-METRICS = ("abs_rel", "rmse")
-HEADERS = {"abs_rel": "AbsRel", "rmse": "RMSE (m)"}
-DIGITS = {"abs_rel": 4, "rmse": 3}
+# abs_rel_median: AbsRel after per-image median scaling (evaluate's second mode), a secondary view: the paper's
+# claims are on metric scale, and this one removes each image's global scale error, which dominates the
+# training noise at night here (reports/experiments/test_size/README.md, section 3).
+METRICS = ("abs_rel", "rmse", "abs_rel_median")
+HEADERS = {"abs_rel": "AbsRel", "rmse": "RMSE (m)",
+           "abs_rel_median": "AbsRel after per-image median scaling (secondary: scale removed)"}
+DIGITS = {"abs_rel": 4, "rmse": 3, "abs_rel_median": 4}
 HOLDS, FAILS, UNRESOLVED, NOT_RUN = "holds", "fails", "unresolved", "not run"
 VERDICTS = (HOLDS, FAILS, UNRESOLVED, NOT_RUN)
 
@@ -175,6 +179,8 @@ def difference_matrix(ours: SeedTables, base: SeedTables, condition: str, metric
     for seed in seeds:
         joined = _paired(ours[seed], base[seed], f"{what}, seed {'train.seed' if seed is None else seed}")
         part = joined[[condition in groups(c) for c in joined["condition_ours"]]]
+        if f"{metric}_base" not in part or f"{metric}_ours" not in part:
+            return None  # an evaluation from before that column existed: not run, not an error
         if index is None:
             index, clusters = part["index"].to_numpy(), scene_labels(part, unit)
         elif not np.array_equal(index, part["index"].to_numpy()):
@@ -408,7 +414,8 @@ def summary(frame: pd.DataFrame) -> str:
     one = int((primary["n_seeds"] == 1).sum())
     n_claims = len(set(zip(frame["table"], frame["claim"])))
     return (f"**Summary.** {n_claims} claims of the paper, judged per condition. On AbsRel, the "
-            f"primary metric, {_counts(frame, 'abs_rel')}; on RMSE, {_counts(frame, 'rmse')}. "
+            f"primary metric, {_counts(frame, 'abs_rel')}; on RMSE, {_counts(frame, 'rmse')}; on median-scaled "
+            f"AbsRel (secondary, scale removed), {_counts(frame, 'abs_rel_median')}. "
             f"{unconverged} of the AbsRel rows involve a model that did not converge (flag UNCONVERGED: read them "
             f"as a statement about that training run, not the method) and {unknown} have unknown convergence. "
             f"The intervals use up to {most} seed(s); {one} AbsRel row(s) rest on one seed, where the interval is "
@@ -485,7 +492,10 @@ def how_to_read(resamples: int, unit: str = "scene", interval: str = "t") -> lis
         "- **Δ = baseline - ours**, so positive means ours has the lower error; *rel.* divides by the baseline's "
         "mean. The paper's Δ is the same relative difference of its published per-condition means on the real "
         "datasets, (baseline - ours) / baseline; \"(against the claim)\" marks a condition where the paper's own "
-        "numbers go the other way. Raw metric scale.",
+        "numbers go the other way. Raw metric scale, except the last table: AbsRel after scaling each prediction "
+        "by median(ground truth) / median(prediction) of its image (evaluate's second mode; the paper publishes "
+        "no such numbers). It asks whether the depth *structure* differs once each image's global scale error "
+        "is removed; the claims themselves are on metric scale, so it is a reading aid, not a verdict.",
         _interval_text(resamples, unit, interval),
         "- **Verdict**: *holds* when the whole interval is on the claim's side (every claim says ours has the "
         "lower error, except \"L_feat raises the error of SA\"), *fails* when it is wholly on the other side, "

@@ -47,6 +47,6 @@ def published_value(table: str, method: str, condition: str, metric: str) -> flo
     """One published number, or None when the paper does not report it."""
     rows = published_table(table)
     hit = rows[(rows["method"] == method) & (rows["condition"] == condition)]
-    if hit.empty or pd.isna(hit.iloc[0][metric]):
+    if hit.empty or metric not in hit.columns or pd.isna(hit.iloc[0][metric]):
         return None
     return float(hit.iloc[0][metric])
