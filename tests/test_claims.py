@@ -28,7 +28,7 @@ def _tsv(root: Path, run: str, abs_rel, seed: int | None = None, conditions=COND
     abs_rel = np.asarray(abs_rel, dtype=float)
     frame = pd.DataFrame({"index": np.arange(abs_rel.size), "scene": [f"s{i // 2}" for i in range(abs_rel.size)],
                           "condition": conditions, "abs_rel": abs_rel, "rmse": 10 * abs_rel})
-    if not (isinstance(median, str) and median == "absent"):
+    if not isinstance(median, str):  # "absent"
         frame["abs_rel_median"] = abs_rel if median is None else np.asarray(median, dtype=float)
     path = root / "nuscenes" / f"nuscenes-{run}-multi{'' if seed is None else f'-s{seed}'}.tsv"
     path.parent.mkdir(parents=True, exist_ok=True)
