@@ -17,10 +17,11 @@ dag:
   # that seed, models/<ds>/<variant>-s<seed>. Replicates retrain SA -> RA from the one day model and prior; the tables print
   # mean +- sample std over a run's seeds and claims.md judges over them. `syn2real params seeds 2 3` writes
   # (or `syn2real params seeds` drops) the replicate entries of these tables and of evals; adding a seed adds
-  # stages and reruns nothing that already ran. Default: seeds 2 and 3 of every chain the claims compare
-  # (nuScenes-like Table 4 + GAN, RobotCar-like md4all + ours), ~28 min per seed on a 2-core CPU, over the
-  # 90-min budget: with two seeds a third overturned the night verdicts (reports/experiments/test_size/
-  # README.md, section 2), and a claim is only as decided as its training noise allows.
+  # stages and reruns nothing that already ran. Default: seeds 2, 3 and 4 of every chain the claims compare
+  # (nuScenes-like Table 4 + GAN, RobotCar-like md4all + ours), ~45 min per seed on a 2-core CPU, over the
+  # 90-min budget: with two seeds a third overturned the night verdicts, and a fourth dissolved the two rain
+  # fails of three (reports/experiments/test_size/README.md, sections 2 and 4); a claim is only as decided as
+  # its training noise allows.
   sa_runs:
     nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld, tag: ""}
     nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat, tag: ""}
@@ -37,6 +38,11 @@ dag:
     nuscenes-sa-cv-s3: {dataset: nuscenes, variant: sa-cv, tag: -s3}
     robotcar-sa-ld-s3: {dataset: robotcar, variant: sa-ld, tag: -s3}
     robotcar-sa-cv-s3: {dataset: robotcar, variant: sa-cv, tag: -s3}
+    nuscenes-sa-ld-s4: {dataset: nuscenes, variant: sa-ld, tag: -s4}
+    nuscenes-sa-feat-s4: {dataset: nuscenes, variant: sa-feat, tag: -s4}
+    nuscenes-sa-cv-s4: {dataset: nuscenes, variant: sa-cv, tag: -s4}
+    robotcar-sa-ld-s4: {dataset: robotcar, variant: sa-ld, tag: -s4}
+    robotcar-sa-cv-s4: {dataset: robotcar, variant: sa-cv, tag: -s4}
   # Real-adaptation trainings (keys of train_ra.variants), as sa_runs; each starts from the SA run
   # <dataset>-<train_ra.init_from><tag> (its own seed's).
   ra_runs:
@@ -55,6 +61,11 @@ dag:
     nuscenes-ra-full-s3: {dataset: nuscenes, variant: ra-full, tag: -s3}
     nuscenes-ra-gan-s3: {dataset: nuscenes, variant: ra-gan, tag: -s3}
     robotcar-ra-full-s3: {dataset: robotcar, variant: ra-full, tag: -s3}
+    nuscenes-ra-plain-s4: {dataset: nuscenes, variant: ra-plain, tag: -s4}
+    nuscenes-ra-cr-s4: {dataset: nuscenes, variant: ra-cr, tag: -s4}
+    nuscenes-ra-full-s4: {dataset: nuscenes, variant: ra-full, tag: -s4}
+    nuscenes-ra-gan-s4: {dataset: nuscenes, variant: ra-gan, tag: -s4}
+    robotcar-ra-full-s4: {dataset: robotcar, variant: ra-full, tag: -s4}
   # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
   # train split's median GT, and the untrained network, so "it learned" is a measured statement) are evaluated
   # on it.
@@ -111,6 +122,20 @@ dag:
     drivingstereo-nuscenes-sa-ld-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s3}
     drivingstereo-nuscenes-sa-cv-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s3}
     drivingstereo-nuscenes-ra-full-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s3}
+    nuscenes-nuscenes-sa-ld-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: -s4}
+    nuscenes-nuscenes-sa-feat-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: -s4}
+    nuscenes-nuscenes-sa-cv-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: -s4}
+    nuscenes-nuscenes-ra-plain-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-plain, frames: multi, tag: -s4}
+    nuscenes-nuscenes-ra-cr-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-cr, frames: multi, tag: -s4}
+    nuscenes-nuscenes-ra-full-single-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s4}
+    nuscenes-nuscenes-ra-full-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s4}
+    nuscenes-nuscenes-ra-gan-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: -s4}
+    robotcar-robotcar-sa-ld-single-s4: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s4}
+    robotcar-robotcar-sa-cv-single-s4: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s4}
+    robotcar-robotcar-ra-full-single-s4: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s4}
+    drivingstereo-nuscenes-sa-ld-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s4}
+    drivingstereo-nuscenes-sa-cv-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s4}
+    drivingstereo-nuscenes-ra-full-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s4}
 
 # Stage `generate`: the embedded procedural driving world (ignored when data.source is `real`).
 world:

@@ -98,9 +98,9 @@ def test_seed_replicate_entries_are_checked(raw, table, name, entry, needle):
 
 def test_replicate_seeds_are_read_from_the_run_tables(raw):
     shipped = validate_all(raw)["dag"]
-    assert replicate_seeds(shipped) == (2, 3)
+    assert replicate_seeds(shipped) == (2, 3, 4)
     assert {n for n, r in shipped.sa_runs.items() if r.tag} == {
-        f"{ds}-{v}-s{s}" for s in (2, 3) for ds, v in (("nuscenes", "sa-ld"), ("nuscenes", "sa-feat"),
+        f"{ds}-{v}-s{s}" for s in (2, 3, 4) for ds, v in (("nuscenes", "sa-ld"), ("nuscenes", "sa-feat"),
                                                       ("nuscenes", "sa-cv"), ("robotcar", "sa-ld"), ("robotcar", "sa-cv"))}
 
 
@@ -130,7 +130,7 @@ def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tm
     shipped_runs = [*(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "ra-plain", "ra-cr", "ra-full", "ra-gan")),
                     "robotcar-sa-ld", "robotcar-ra-full"]
     params_tool.main(["seeds", "--params", str(path)])  # entries kept stay in place: from none, the shipped order
-    params_tool.main(["seeds", "2", "3", "--runs", *shipped_runs, "--params", str(path)])
+    params_tool.main(["seeds", "2", "3", "4", "--runs", *shipped_runs, "--params", str(path)])
     assert path.read_text() == original
 
 

@@ -88,7 +88,7 @@ def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(gra
     adding seeds reruns nothing that ran."""
     _, base_dvc, _ = graphs
     root = copy_repo(tmp_path)
-    params_tool.main(["seeds", "2", "3", "11", "12", "--params", str(root / "params.yaml")])  # shipped: 2, 3
+    params_tool.main(["seeds", "2", "3", "4", "11", "12", "--params", str(root / "params.yaml")])  # shipped: 2, 3, 4
     dvc_stages, smk_stages = dag.dvc_graph(root), dag.snakemake_graph(root)
     assert not dag.compare(dvc_stages, smk_stages), "\n".join(dag.compare(dvc_stages, smk_stages))
     added = sorted(set(dvc_stages) - set(base_dvc))
