@@ -19,15 +19,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-RANGES = ("0_5", "5_10", "10_20", "20_40", "40_inf")
+from syn2real.evaluation.aggregate import range_names
 BASELINES = ("day", "untrained", "constant")  # not adapted: left out of the R²
 NAME = re.compile(r"^nuscenes-(?P<run>[a-z-]+?)-multi(?:-s(?P<seed>\d+))?\.tsv$")
 
 
 def log_ratio(frame: pd.DataFrame) -> pd.Series:
     """Per image: mean log(prediction / ground truth) over its valid pixels."""
-    total = sum(frame[f"log_ratio_sum_{r}"] for r in RANGES)
-    return total / sum(frame[f"n_{r}"] for r in RANGES)
+    total = sum(frame[f"log_ratio_sum_{r}"] for r in range_names())
+    return total / sum(frame[f"n_{r}"] for r in range_names())
 
 
 def rows(metrics: Path, condition: str) -> pd.DataFrame:
