@@ -478,7 +478,8 @@ def _seeds_needed_text(interval: str) -> str:
                 "promise: it takes the measured difference for the true one, and the rows nearest to deciding are "
                 "those whose measured difference is largest by chance (of four rows it put at 4 seeds, a fourth seed "
                 "decided one; of the two it put at 6 after four seeds, seeds 5 and 6 decided both, and two of the "
-                "four it put at 7-8: reports/experiments/test_size/README.md, sections 4 and 6).")
+                "four it put at 7-8; of the four it put at 7-8 after six seeds, seeds 7 and 8 decided one: "
+                "reports/experiments/test_size/README.md, sections 4, 6 and 7).")
     return ("- **Seeds needed** (unresolved rows): the smallest n with 1.96 * sqrt(s2_seed / n + s2_img / N) < |Δ|, "
             "i.e. n > s2_seed / (Δ² / 1.96² - s2_img / N), where s2_seed is the sample variance of the per-seed "
             "mean differences, s2_img the within-seed variance of the per-image (scene unit: per-scene mean) "
