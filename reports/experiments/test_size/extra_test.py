@@ -100,18 +100,26 @@ def claims_table(args: argparse.Namespace) -> None:
 
 
 def compare(args: argparse.Namespace) -> None:
-    """One markdown table of the nuScenes-like rows: Δ (rel.), interval and verdict of each claims.csv."""
+    """One markdown table: Δ (rel.), interval and verdict of each claims.csv, row by row of the first.
+
+    By default the nuScenes-like rows only (the ones extra scenes can change); `--all` keeps every row, and
+    `--brief` prints Δ and verdict alone (a one-screen view of how each verdict moved with the evidence).
+    """
     frames = [pd.read_csv(p) for p in args.csv]
     keys = ["table", "claim", "condition", "metric"]
-    rows = frames[0][frames[0]["n_scenes"].isin([13, 26])][keys]  # the nuScenes-like test's conditions
+    rows = frames[0][keys] if args.all else frames[0][frames[0]["n_scenes"].isin([13, 26])][keys]
     rows = rows[rows["metric"] == args.metric]
-    head = " | ".join(f"{n}: Δ rel., interval, verdict (scenes)" for n in args.names)
-    print(f"| claim | condition | {head} |\n|---|---|" + "---|" * len(frames))
+    what = "Δ rel., verdict" if args.brief else "Δ rel., interval, verdict (scenes)"
+    head = ("paper's Δ | " if args.brief else "") + " | ".join(f"{n}: {what}" for n in args.names)
+    print(f"| claim | condition | {head} |\n|---|---|" + "---|" * (len(frames) + args.brief))
     for _, key in rows.iterrows():
-        cells = []
+        paper = frames[0][(frames[0][keys] == key.to_numpy()).all(axis=1)].iloc[0].paper_diff_pct
+        cells = [f"{paper:+.1f} %" if pd.notna(paper) else "n/a"] if args.brief else []
         for f in frames:
             r = f[(f[keys] == key.to_numpy()).all(axis=1)].iloc[0]
-            cells.append(f"{r.our_diff_pct:+.1f} % [{r.ci_low:+.4f}, {r.ci_high:+.4f}] **{r.verdict}** ({r.n_scenes})")
+            interval = "" if args.brief else f" [{r.ci_low:+.4f}, {r.ci_high:+.4f}]"
+            scenes = "" if args.brief else f" ({r.n_scenes})"
+            cells.append(f"{r.our_diff_pct:+.1f} %{interval} **{r.verdict}**{scenes}")
         print(f"| {key.table}: {key.claim} | {key.condition} | " + " | ".join(cells) + " |")
 
 
@@ -139,6 +147,8 @@ def main() -> None:
     k.add_argument("csv", type=Path, nargs="+")
     k.add_argument("--names", nargs="+", required=True)
     k.add_argument("--metric", default="abs_rel")
+    k.add_argument("--all", action="store_true", help="every row, not only the nuScenes-like ones")
+    k.add_argument("--brief", action="store_true", help="Δ and verdict only")
     args = parser.parse_args()
     {"render": render, "merge": merge, "claims": claims_table, "compare": compare}[args.command](args)
 
