@@ -52,3 +52,39 @@ def test_wait_settings_map_to_the_libgomp_variables(monkeypatch):
     assert active["OMP_WAIT_POLICY"] == "ACTIVE" and "GOMP_SPINCOUNT" not in active
     with pytest.raises(SystemExit, match="unknown wait setting 'spin'"):
         bench_wait_policy.setting_env("spin")
+
+
+def test_rerun_closure_follows_changed_outputs_and_stops_at_inert_stages():
+    import rerun_cost
+
+    upstream = {"check": set(), "view": {"check"}, "a": {"check"}, "b": {"a", "view"}, "c": {"b"}, "d": {"view"}}
+    assert rerun_cost.rerun_closure(upstream, {"check", "view"}, inert={"check", "view"}) == {"check", "view"}
+    assert rerun_cost.rerun_closure(upstream, {"check", "view"}, inert={"check"}) == {"check", "view", "b", "c", "d"}
+    assert rerun_cost.rerun_closure(upstream, {"a"}, inert=set()) == {"a", "b", "c"}
+
+
+def test_rerun_cost_of_beta_counts_the_reweighting_run_its_evaluation_and_the_tables():
+    import rerun_cost
+    import yaml
+
+    params = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
+    views = ["train_ra_params@nuscenes-ra-plain", "train_ra_params@nuscenes-ra-cr"]
+    upstream = {"check_params": set(), **{v: {"check_params"} for v in views},
+                "train_ra@nuscenes-ra-plain": {"check_params", views[0]}, "train_ra@nuscenes-ra-cr": {views[1]},
+                "evaluate@cr": {"train_ra@nuscenes-ra-cr"}, "evaluate@plain": {"train_ra@nuscenes-ra-plain"},
+                "tables": {"evaluate@cr", "evaluate@plain"}}
+    tracked = {"check_params": ["train_ra"], **{v: ["train_ra.beta", "prior"] for v in views},
+               "train_ra@nuscenes-ra-plain": ["train_ra.epochs"], "train_ra@nuscenes-ra-cr": ["train_ra.epochs"],
+               "evaluate@cr": [], "evaluate@plain": [], "tables": []}
+    outs = {s: [f"out/{s}"] for s in upstream} | {"evaluate@cr": ["reports/m/cr.json", "reports/m/cr.tsv"]}
+    times = {"out/train_ra@nuscenes-ra-cr": 180.0, "reports/m": 60.0, "out/tables": 12.0}
+    row = rerun_cost.cost_row("train_ra.beta=2.0", params, (upstream, tracked, outs), times)
+    # ra-plain's view does not hold beta, so its training and evaluation stay; (180 + 60 + 12) s; the ra-cr
+    # view has no logged time (unmeasured), the inert check_params and ra-plain view are not counted as such
+    assert row[:7] == ["train_ra.beta=2.0", 6, "check_params 1, evaluate 1, tables 1, train_ra 1, train_ra_params 2",
+                       1, "4.2", "4.2", 1]
+    # DVC's own time per rerun stage on top: 4.2 + 6 x 10 s
+    assert rerun_cost.cost_row("train_ra.beta=2.0", params, (upstream, tracked, outs), times, 10.0)[5] == "5.2"
+    assert rerun_cost.cost_row("train_ra.epochs=2", params, (upstream, tracked, outs), times)[3] == 2
+    with pytest.raises(SystemExit, match="not a key"):
+        rerun_cost.assign(params, "train_ra.betta=2")
