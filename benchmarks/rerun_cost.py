@@ -25,6 +25,8 @@ from pathlib import Path
 
 import yaml
 
+from syn2real.config import Params, parse_params
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import read_tsv, write_tsv  # noqa: E402
 
@@ -56,8 +58,8 @@ def assign(params: Mapping, change: str) -> dict:
     *parents, leaf = key.split(".")
     node = out
     for part in parents:
-        node = node[part]
-    if leaf not in node:
+        node = node.get(part) if isinstance(node, dict) else None
+    if not isinstance(node, dict) or leaf not in node:
         raise SystemExit(f"rerun_cost: '{key}' is not a key of the params file.")
     node[leaf] = yaml.safe_load(text)
     return out
@@ -83,14 +85,13 @@ def rerun_closure(upstream: Mapping[str, set[str]], direct: set[str], inert: set
     return rerun
 
 
-def view_unchanged(stage: str, old: Mapping, new: Mapping) -> bool:
+def view_unchanged(stage: str, old: Params, new: Params) -> bool:
     """Whether a `train_ra_params@<dataset>-<variant>` view writes the same content under both params."""
-    from syn2real.config import parse_params, ra_variant_view
+    from syn2real.config import ra_variant_view
     item = stage.split("@", 1)[1]
-    dataset = next(d for d in old["dag"]["train_datasets"] if item.startswith(f"{d}-"))
+    dataset = next(d for d in old.dag.train_datasets if item.startswith(f"{d}-"))
     variant = item[len(dataset) + 1:]
-    views = [ra_variant_view(p.train_ra, variant, p.prior) for p in (parse_params(old), parse_params(new))]
-    return views[0] == views[1]
+    return ra_variant_view(old.train_ra, variant, old.prior) == ra_variant_view(new.train_ra, variant, new.prior)
 
 
 def stage_graph(root: Path) -> tuple[dict[str, set[str]], dict[str, list[str]], dict[str, list[str]]]:
@@ -122,7 +123,9 @@ def cost_row(change: str, old: dict, graph: tuple, times: Mapping[str, float],
     upstream, tracked, outs = graph
     new = assign(old, change)
     direct = {s for s, keys in tracked.items() if any(lookup(old, k) != lookup(new, k) for k in keys)}
-    inert = INERT | {s for s in direct if s.startswith(f"{VIEW}@") and view_unchanged(s, old, new)}
+    views = sorted(s for s in direct if s.startswith(f"{VIEW}@"))
+    typed = [parse_params(p) for p in (old, new)] if views else []
+    inert = INERT | {s for s in views if view_unchanged(s, *typed)}
     rerun = rerun_closure(upstream, direct, inert)
     seconds = {s: stage_seconds(outs[s], times) for s in rerun}
     kinds = collections.Counter(s.split("@")[0] for s in rerun)
