@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from test_train_loop import PARAMS, ToyData, ToyObjective, _train  # noqa: E402
 
 from syn2real.errors import UserError  # noqa: E402
+from syn2real.io import write_text  # noqa: E402
 from syn2real.train import checkpoint, guard  # noqa: E402
 from syn2real.train.loop import TrainingInterrupted, fit  # noqa: E402
 
@@ -123,8 +124,8 @@ class SlowToy(ToyObjective):
         self.marker = marker
 
     def step(self, batch: dict) -> dict:
-        if self.calls == 1:
-            self.marker.write_text(str(os.getpid()))
+        if self.calls == 1:  # atomically: the test reads it as soon as the name exists
+            write_text(self.marker, str(os.getpid()))
         time.sleep(0.25)
         return super().step(batch)
 
@@ -135,7 +136,7 @@ def _slow_trainer(out: Path, state: Path) -> int:
         fit(SlowToy(Path(f"{state}.started")), ToyData(), PARAMS, epochs=50, lr=PARAMS.lr, out_dir=out,
             state_dir=state, config={"toy": 1}, progress=False)
     except TrainingInterrupted as err:
-        Path(f"{state}.stopped").write_text(str(err))
+        write_text(Path(f"{state}.stopped"), str(err))
         return 1
     return 0
 
