@@ -25,7 +25,7 @@ from pathlib import Path
 
 import yaml
 
-from syn2real.config import Params, parse_params
+from syn2real.config import Params, parse_params, ra_variant_view
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import read_tsv, write_tsv  # noqa: E402
@@ -87,7 +87,6 @@ def rerun_closure(upstream: Mapping[str, set[str]], direct: set[str], inert: set
 
 def view_unchanged(stage: str, old: Params, new: Params) -> bool:
     """Whether a `train_ra_params@<dataset>-<variant>` view writes the same content under both params."""
-    from syn2real.config import ra_variant_view
     item = stage.split("@", 1)[1]
     dataset = next(d for d in old.dag.train_datasets if item.startswith(f"{d}-"))
     variant = item[len(dataset) + 1:]
