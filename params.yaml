@@ -382,6 +382,11 @@ train_day:
   convergence:
     window: 0.1                # share of the steps in one window (0 < window <= 0.5)
     loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
+    # The plateau must hold beyond the steps' own noise: |change| + its half-width at this confidence < loss_tol
+    # (the half-width from the step-to-step spread of the loss; train.json: status plateau | changing |
+    # unresolved). 0 = the plain point criterion |change| < loss_tol, which at these lengths passes or fails
+    # by chance (reports/experiments/convergence/README.md section 1). 0.95: a pass is evidence of a plateau.
+    confidence: 0.95
     val_tol: 0.02              # val check: day AbsRel improved by < 2 % between the last two measurements
     # Epochs between measurements of the day AbsRel on the val split (its daytime samples, multi-frame, raw
     # metric scale, md4all protocol with evaluate's caps/clamp/precision; also after the last epoch, and into
@@ -410,6 +415,7 @@ train_sa:
   convergence:                 # when an SA run counts as converged (train.json "convergence")
     window: 0.1                # share of the steps in one window (0 < window <= 0.5)
     loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
+    confidence: 0.95           # shown beyond the per-step noise at this level (see train_day.convergence)
 
 # Stage `train_ra`: Real Adaptation L_real = alpha_1 L_cd + alpha_2 L_KL + alpha_3 L_cv + alpha_4 L_T (paper
 # Sec. 3.3; the alphas: supplementary material, Sec. 1 "Implementation Details": 1.0, 0.01, 1.0, 1.0).
@@ -442,6 +448,7 @@ train_ra:
   convergence:                 # when an RA run counts as converged (train.json "convergence")
     window: 0.1                # share of the steps in one window (0 < window <= 0.5)
     loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
+    confidence: 0.95           # shown beyond the per-step noise at this level (see train_day.convergence)
 
 # Stage `evaluate`: metrics per condition (raw metric-scale as primary, per-image median scaling as second mode).
 evaluate:

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import random
+import statistics
 from pathlib import Path
 
 import pytest
@@ -23,35 +26,90 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def test_flat_loss_converges():
-    check = cv.loss_plateau([0.5] * 100, window=0.1, tol=0.02)
+    check = cv.loss_plateau([0.5] * 100, window=0.1, tol=0.02, confidence=0)
     assert check.passed and check.value == 0.0 and check.name == "loss_plateau"
     assert "steps 91-100" in check.note and "steps 81-90" in check.note
 
 
 def test_loss_still_falling_ten_percent_does_not_converge():
     losses = [1.0] * 90 + [0.9] * 10  # window mean 1.0 over steps 81-90, 0.9 over 91-100
-    check = cv.loss_plateau(losses, window=0.1, tol=0.02)
+    check = cv.loss_plateau(losses, window=0.1, tol=0.02, confidence=0)
     assert not check.passed and check.value == pytest.approx(0.1)
 
 
 def test_window_means_by_hand():
     # 10 steps, window 0.2 -> 2 steps: previous = steps 7-8 (2, 2), last = steps 9-10 (3, 3); |3 - 2| / 2
-    check = cv.loss_plateau([4, 4, 4, 4, 4, 4, 2, 2, 3, 3], window=0.2, tol=0.6)
+    check = cv.loss_plateau([4, 4, 4, 4, 4, 4, 2, 2, 3, 3], window=0.2, tol=0.6, confidence=0)
     assert check.value == pytest.approx(0.5) and check.passed
     assert "over steps 9-10" in check.note and "over steps 7-8" in check.note
 
 
 def test_fewer_than_two_windows_of_steps_is_not_converged_and_says_why():
-    check = cv.loss_plateau([1.0] * 9, window=0.1, tol=0.02)
+    check = cv.loss_plateau([1.0] * 9, window=0.1, tol=0.02, confidence=0)
     assert not check.passed and check.value is None
     assert "only 9 steps" in check.note and "at least 10 steps" in check.note
-    assert cv.loss_plateau([1.0] * 10, window=0.1, tol=0.02).passed  # 10 steps: two windows of one step
+    assert cv.loss_plateau([1.0] * 10, window=0.1, tol=0.02, confidence=0).passed  # 10 steps: two windows of one step
     assert cv.window_steps(100, 0.29) == 29 and cv.window_steps(19, 0.1) == 1 and cv.window_steps(0, 0.5) == 0
 
 
 def test_zero_previous_mean():
-    assert cv.loss_plateau([0.0, 0.0], 0.5, 0.02).passed
-    assert not cv.loss_plateau([0.0, 1.0], 0.5, 0.02).passed
+    assert cv.loss_plateau([0.0, 0.0], 0.5, 0.02, 0).passed
+    assert not cv.loss_plateau([0.0, 1.0], 0.5, 0.02, 0).passed
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The loss plateau check against the steps' own noise (confidence > 0)
+
+
+def test_step_spread_and_z_by_hand():
+    assert cv.step_spread([0.0, 1.0, 0.0, 1.0]) == pytest.approx(math.sqrt(3 / 6))  # diffs 1, -1, 1
+    assert cv.step_spread([2.0, 2.0, 2.0]) == 0.0
+    assert cv.z_value(0.95) == pytest.approx(1.959964, abs=1e-6) and cv.z_value(0) == 0.0
+
+
+def test_step_spread_matches_the_sample_std_of_iid_steps():
+    rng = random.Random(0)
+    steps = [1.0 + rng.gauss(0, 0.1) for _ in range(20000)]
+    assert cv.step_spread(steps) == pytest.approx(statistics.stdev(steps), rel=0.02)
+    trend = [1.0 - 0.5 * i / 20000 + x - 1.0 for i, x in enumerate(steps)]  # a slow trend leaves it unbiased
+    assert cv.step_spread(trend) == pytest.approx(0.1, rel=0.02)
+
+
+def test_noisy_window_means_by_hand_are_unresolved():
+    # window 0.2 of 10 steps -> w = 2; the last 4 steps 2, 2, 3, 3: diffs 0, 1, 0, s = sqrt(1 / 6);
+    # h = 1.96 * s * sqrt(2 / 2) / 2 = 0.400; |d| = 0.5: 0.5 + 0.4 >= 0.6 and 0.5 - 0.4 < 0.6
+    check = cv.loss_plateau([4, 4, 4, 4, 4, 4, 2, 2, 3, 3], window=0.2, tol=0.6, confidence=0.95)
+    assert check.half_width == pytest.approx(cv.z_value(0.95) * math.sqrt(1 / 6) / 2)
+    assert check.status == cv.UNRESOLVED and not check.passed and check.value == pytest.approx(0.5)
+    # h falls as 1 / sqrt(steps); it decides once below | 0.5 - 0.6 |: 10 * (0.400 / 0.1)^2 = 160.0 -> 161
+    assert "161 steps would decide it" in check.note and "+/- 0.4 at 0.95 confidence" in check.note
+    assert cv.describe(check) == "loss plateau 50 % +/- 40 %: unresolved at 60 %, too short to tell"
+
+
+def test_quiet_plateau_passes_and_clear_fall_is_shown_changing():
+    rng = random.Random(1)
+    flat = [1.0 + rng.gauss(0, 0.01) for _ in range(1000)]  # h = 1.96 * 0.01 * sqrt(2 / 100) = 0.28 %
+    check = cv.loss_plateau(flat, window=0.1, tol=0.02, confidence=0.95)
+    assert check.status == cv.PLATEAU and check.passed and check.half_width == pytest.approx(0.0028, rel=0.1)
+    falling = [1.0 - 0.5 * i / 100 + rng.gauss(0, 0.01) for i in range(100)]  # d ~ 10 %/window, h ~ 1 %
+    check = cv.loss_plateau(falling, window=0.1, tol=0.02, confidence=0.95)
+    assert check.status == cv.CHANGING and not check.passed and ">= 2 %" in cv.describe(check)
+
+
+def test_noise_aware_check_does_not_pass_a_noisy_plateau_by_luck():
+    # A true plateau with a per-step spread of 20 % at 100 steps (w = 10: h = 1.96 * 0.2 * sqrt(0.2) = 17.5 %):
+    # the point criterion passes whenever the two window means happen to agree within 2 %, the noise-aware
+    # one never does, and it calls the plateau "changing" at most about as often as its 5 % error rate.
+    plain, aware, shown_changing = 0, 0, 0
+    for seed in range(400):
+        rng = random.Random(seed)
+        steps = [1.0 + rng.gauss(0, 0.2) for _ in range(100)]
+        plain += cv.loss_plateau(steps, 0.1, 0.02, 0).passed
+        check = cv.loss_plateau(steps, 0.1, 0.02, 0.95)
+        aware += check.passed
+        shown_changing += check.status == cv.CHANGING
+    assert aware == 0 and plain >= 20  # about 400 * P(|N(0, 0.089)| < 0.02) = 71
+    assert shown_changing <= 0.05 * 400
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -75,7 +133,7 @@ def test_val_improvement_of_the_last_two_points():
 
 def test_no_val_split_does_not_block():
     v = cv.Validation("abs_rel", "val AbsRel", 1, 0.02, None, "no val split")
-    checks = cv.judge([1.0] * 20, 0.1, 0.02, v, [])
+    checks = cv.judge([1.0] * 20, ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95), v, [])
     assert [c.name for c in checks] == ["loss_plateau", "val_abs_rel_change"]
     assert checks[1].passed and checks[1].value is None and "no val split" in checks[1].note
     block = cv.summary(checks, None)
@@ -89,14 +147,16 @@ def test_validation_epochs():
 
 
 def test_verdict_line_and_summary():
-    loss = cv.loss_plateau([1.0] * 10 + [0.987] * 10, 0.5, 0.02)
+    loss = cv.loss_plateau([1.0] * 10 + [0.987] * 10, 0.5, 0.02, 0)
     val = cv.val_improvement(_curve(0.25, 0.248), "abs_rel", 0.02, "val AbsRel")
     assert cv.verdict_line([loss, val]) == "converged: yes (loss plateau 1.3 % < 2 %; val AbsRel change 0.8 % < 2 %)"
-    falling = cv.loss_plateau([1.0] * 10 + [0.9] * 10, 0.5, 0.02)
+    falling = cv.loss_plateau([1.0] * 10 + [0.9] * 10, 0.5, 0.02, 0)
     assert cv.verdict_line([falling, val]).startswith("converged: no (loss plateau 10 % >= 2 %")
     block = cv.summary([falling, val], _curve(0.25, 0.248))
     assert block["converged"] is False and block["val_curve"][1] == {"epoch": 2, "step": 20, "abs_rel": 0.248}
-    assert set(block["checks"][0]) == {"name", "value", "threshold", "passed", "note"}
+    assert set(block["checks"][0]) == {"name", "value", "threshold", "passed", "note", "half_width", "status"}
+    assert block["checks"][0]["status"] == cv.CHANGING and set(block["checks"][1]) == {"name", "value", "threshold",
+                                                                                     "passed", "note"}
     json.dumps(block, allow_nan=False)
     assert cv.val_tsv(_curve(0.25, 0.248), "abs_rel") == "epoch\tstep\tabs_rel\n1\t10\t0.25\n2\t20\t0.248\n"
 
@@ -142,7 +202,7 @@ def test_day_criterion_needs_its_val_keys():
 # The loop: per-step record, val hook, resume
 
 
-CRITERION = ConvergenceParams(window=1 / 3, loss_tol=0.5)
+CRITERION = ConvergenceParams(window=1 / 3, loss_tol=0.5, confidence=0)
 
 
 def _toy_mse(objective: ToyObjective) -> float:
@@ -181,6 +241,11 @@ def test_loss_record_is_per_step_whatever_log_every(tmp_path):
     tsv = (tmp_path / "a" / "val.tsv").read_text().splitlines()
     assert tsv[0] == "epoch\tstep\tmse" and len(tsv) == 3
     assert float(tsv[2].split("\t")[2]) == pytest.approx(conv_a["val_curve"][1]["mse"], rel=1e-5)
+    # losses.tsv holds the series the loss check judged: judging it again gives train.json's check
+    losses = cv.read_losses((tmp_path / "a" / cv.LOSSES_FILE).read_text())
+    assert len(losses) == 18 and cv.read_losses((tmp_path / "b" / cv.LOSSES_FILE).read_text()) == losses
+    again = cv.loss_plateau(losses, CRITERION.window, CRITERION.loss_tol, CRITERION.confidence).as_json()
+    assert again == loss
 
 
 def test_resumed_run_writes_the_same_convergence_and_val_curve(tmp_path):
@@ -266,5 +331,5 @@ def test_an_index_without_daytime_val_samples_skips_the_val_check(tiny_day, tmp_
     args = type("Args", (), {"index": copy, "dataset": "nuscenes"})()
     validation = day_validation(args, load_params(params), model=None, device=torch.device("cpu"))
     assert validation.measure is None and "no val split" in validation.missing
-    check = cv.judge([1.0] * 20, 0.1, 0.02, validation, [])[1]
+    check = cv.judge([1.0] * 20, ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0), validation, [])[1]
     assert check.passed and "no val split" in check.note

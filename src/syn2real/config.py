@@ -358,9 +358,12 @@ class ConvergenceParams:
         window: share of the steps in one window; converged if the mean total loss over the last window is
             within `loss_tol` (relative) of its mean over the window before.
         loss_tol: relative tolerance of that loss plateau check.
+        confidence: level at which the plateau must be shown beyond the per-step noise (0: the point value
+            alone decides).
     """
     window: Annotated[Float, Field(gt=0, le=0.5)]
     loss_tol: Positive
+    confidence: Annotated[Float, Field(ge=0, lt=1)]
 
 
 @section

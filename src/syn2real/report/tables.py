@@ -33,8 +33,9 @@ NOT_RUN = "not run"
 REFERENCE_PREFIX = "Reference:"  # rows that calibrate the scale of the numbers; they take no best/second mark
 DAGGER = "†"
 UNCONVERGED_NOTE = ("model did not converge by its training stage's criterion (`convergence.converged` false in "
-                    "models/<ds>/<run>[-s<seed>]/train.json, at least one seed): its numbers say little about "
-                    "the method.")
+                    "models/<ds>/<run>[-s<seed>]/train.json, at least one seed; its loss check's `status` says "
+                    "`changing`, shown still moving, or `unresolved`, too short to tell): its numbers say little "
+                    "about the method.")
 
 Values = dict[str, dict[str, "Stat"]]  # condition -> metric -> Stat
 

@@ -2,9 +2,18 @@
 
 The criterion of each training stage is its `params.yaml` key `convergence`:
 
-* loss plateau: with `n` recorded steps and `w = floor(window * n)`, the mean total loss (the objective's
-  `loss`, one value per step) over the last `w` steps is within `loss_tol` (relative) of its mean over the
-  `w` steps before them. Fewer than `2 / window` steps leave a window empty: not converged.
+* loss plateau: with `n` recorded steps and `w = floor(window * n)`, the relative change of the mean total
+  loss (the objective's `loss`, one value per step) between the last `w` steps and the `w` steps before them,
+  d = (m_prev - m_last) / |m_prev|, is within `loss_tol` -- shown beyond the steps' own noise at `confidence`.
+  Each step's loss is one batch's, so two window means differ by chance: their difference has the standard
+  error s * sqrt(2 / w), with s the per-step spread estimated from successive differences over the 2 w steps
+  (the von Neumann estimator: a slow trend barely biases it). With z the two-sided normal quantile of
+  `confidence`, h = z * s * sqrt(2 / w) / |m_prev| is the half-width of d's interval, and the check is
+  ``plateau`` (passed) if |d| + h < loss_tol, ``changing`` if |d| - h >= loss_tol (shown still moving), else
+  ``unresolved``: the run is too short for the check to tell, and the note says about how many steps would
+  decide it if d and s stayed as measured (h falls as 1 / sqrt(steps)). `confidence: 0` is the plain criterion |d| <
+  loss_tol, which at a true plateau passes or fails by chance wherever h is near the tolerance. Fewer than
+  `2 / window` steps leave a window empty: not converged.
 * val metric (train_day): a held-out metric (lower is better, e.g. day AbsRel on the val split) measured every
   `val_every` epochs and at the last one; converged only if its relative improvement between the last two
   measurements is below `val_tol`. Without a val split the check is recorded as not run and does not block.
@@ -16,10 +25,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 from typing import Any, Callable, Sequence
 
 # Floating-point slack of the window arithmetic (0.29 * 100 = 28.999999999999996 must give 29 steps).
 _EPS = 1e-9
+LOSSES_FILE = "losses.tsv"  # the per-step total losses the loss check judged, in the weights folder
+# What the loss plateau check could show: a plateau (passed), a change beyond the tolerance, or neither.
+PLATEAU, CHANGING, UNRESOLVED = "plateau", "changing", "unresolved"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,6 +47,8 @@ class Check:
         note: what was compared, or why nothing was.
         label: short human name for the stderr line (not written to train.json).
         ran: False where there was nothing to check (no val split); such a check passes and says so.
+        half_width: the loss check's half-width h of the interval around `value` (None for the val check).
+        status: the loss check's `PLATEAU`, `CHANGING` or `UNRESOLVED` ("" for the val check).
     """
 
     name: str
@@ -43,10 +58,15 @@ class Check:
     note: str
     label: str = ""
     ran: bool = True
+    half_width: float | None = None
+    status: str = ""
 
     def as_json(self) -> dict[str, Any]:
-        return {"name": self.name, "value": self.value, "threshold": self.threshold, "passed": self.passed,
-                "note": self.note}
+        out = {"name": self.name, "value": self.value, "threshold": self.threshold, "passed": self.passed,
+               "note": self.note}
+        if self.status:
+            out.update(half_width=self.half_width, status=self.status)
+        return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,16 +104,47 @@ def relative_change(previous: float, last: float) -> float | None:
     return abs(last - previous) / abs(previous)
 
 
-def loss_plateau(losses: Sequence[float], window: float, tol: float) -> Check:
-    """The loss check: mean of the last window vs the window before it.
+def step_spread(losses: Sequence[float]) -> float:
+    """Per-step standard deviation from successive differences: sqrt(sum (x_{i+1} - x_i)^2 / (2 (m - 1))).
+
+    Args:
+        losses: at least two consecutive per-step losses.
+    """
+    diffs = [b - a for a, b in zip(losses[:-1], losses[1:])]
+    return math.sqrt(sum(d * d for d in diffs) / (2 * len(diffs)))
+
+
+def z_value(confidence: float) -> float:
+    """Two-sided standard-normal quantile: 1.96 for 0.95, 0 for 0 (the plain point criterion)."""
+    return statistics.NormalDist().inv_cdf(0.5 + confidence / 2) if confidence > 0 else 0.0
+
+
+def plateau_status(change: float, half_width: float, tol: float) -> str:
+    """`PLATEAU` if |change| + h < tol, `CHANGING` if |change| - h >= tol, else `UNRESOLVED`."""
+    if abs(change) + half_width < tol:
+        return PLATEAU
+    return CHANGING if abs(change) - half_width >= tol else UNRESOLVED
+
+
+def steps_to_decide(n: int, change: float, half_width: float, tol: float) -> int:
+    """About how many steps would make an unresolved check decide, if its change and spread stayed as measured.
+
+    The half-width falls as 1 / sqrt(steps); it decides once it is below | |change| - tol |.
+    """
+    return math.ceil(n * (half_width / abs(abs(change) - tol)) ** 2)
+
+
+def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence: float) -> Check:
+    """The loss check: mean of the last window vs the window before it, judged against the steps' noise.
 
     Args:
         losses: total loss per step, in step order.
         window: share of the steps in one window, in (0, 0.5].
         tol: relative tolerance on the change of the window means.
+        confidence: level of the interval around the change, in [0, 1); 0 judges the point value alone.
 
     Returns:
-        a `Check` named ``loss_plateau`` whose value is the relative change of the means.
+        a `Check` named ``loss_plateau``: `value` |d|, `half_width` h, `status`; passed iff `PLATEAU`.
     """
     n, w = len(losses), window_steps(len(losses), window)
     label = "loss plateau"
@@ -103,10 +154,18 @@ def loss_plateau(losses: Sequence[float], window: float, tol: float) -> Check:
                      f"empty; two windows need at least {need} steps (train longer or raise window)", label)
     prev, last = losses[n - 2 * w:n - w], losses[n - w:]
     prev_mean, last_mean = sum(prev) / w, sum(last) / w
-    change = relative_change(prev_mean, last_mean)
     note = (f"mean loss {last_mean:.6g} over steps {n - w + 1}-{n} vs {prev_mean:.6g} over steps "
             f"{n - 2 * w + 1}-{n - w}")
-    return Check("loss_plateau", change, tol, change is not None and change < tol, note, label)
+    change = relative_change(prev_mean, last_mean)
+    if change is None:
+        return Check("loss_plateau", None, tol, False, note, label)
+    half = z_value(confidence) * step_spread(losses[n - 2 * w:]) * math.sqrt(2 / w) / abs(prev_mean or 1.0)
+    status = plateau_status(change, half, tol)
+    if confidence > 0:
+        note += f"; change +/- {half:.3g} at {confidence:g} confidence (step-to-step spread)"
+    if status == UNRESOLVED and abs(change) != tol:
+        note += f"; too short to tell: {steps_to_decide(n, change, half, tol)} steps would decide it at this spread"
+    return Check("loss_plateau", change, tol, status == PLATEAU, note, label, half_width=half, status=status)
 
 
 def validation_epochs(epochs: int, every: int) -> list[int]:
@@ -143,10 +202,14 @@ def not_checked(validation: Validation) -> Check:
                  f"{validation.label}: {validation.missing}", ran=False)
 
 
-def judge(losses: Sequence[float], window: float, loss_tol: float, validation: Validation | None,
+def judge(losses: Sequence[float], criterion: Any, validation: Validation | None,
           val_curve: Sequence[dict[str, float]]) -> list[Check]:
-    """All checks of one run: the loss plateau, then the val check when the stage has a validation."""
-    checks = [loss_plateau(losses, window, loss_tol)]
+    """All checks of one run: the loss plateau, then the val check when the stage has a validation.
+
+    Args:
+        criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`).
+    """
+    checks = [loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)]
     if validation is not None:
         checks.append(not_checked(validation) if validation.measure is None else
                       val_improvement(val_curve, validation.metric, validation.tol, validation.label))
@@ -171,8 +234,12 @@ def describe(check: Check) -> str:
         return check.label
     if check.value is None:
         return f"{check.label}: {check.note.split(':')[0]}"
+    if check.status == UNRESOLVED:
+        return (f"{check.label} {_pct(check.value)} +/- {_pct(check.half_width)}: unresolved at "
+                f"{_pct(check.threshold)}, too short to tell")
+    spread = f" +/- {_pct(check.half_width)}" if check.half_width else ""
     sign = "<" if check.passed else ">="
-    return f"{check.label} {_pct(check.value)} {sign} {_pct(check.threshold)}"
+    return f"{check.label} {_pct(check.value)}{spread} {sign} {_pct(check.threshold)}"
 
 
 def verdict_line(checks: Sequence[Check]) -> str:
@@ -186,3 +253,13 @@ def val_tsv(curve: Sequence[dict[str, float]], metric: str) -> str:
     lines = [f"epoch\tstep\t{metric}"]
     lines += [f"{r['epoch']}\t{r['step']}\t{r[metric]:.6g}" for r in curve]
     return "\n".join(lines) + "\n"
+
+
+def losses_tsv(losses: Sequence[float]) -> str:
+    """The per-step total losses as TSV: step (1-based), loss (repr: read back, the same float)."""
+    return "step\tloss\n" + "".join(f"{i}\t{float(v)!r}\n" for i, v in enumerate(losses, 1))
+
+
+def read_losses(text: str) -> list[float]:
+    """The losses of a `losses_tsv` text, in step order."""
+    return [float(line.split("\t")[1]) for line in text.splitlines()[1:] if line]

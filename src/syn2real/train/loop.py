@@ -368,7 +368,7 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
         config: JSON-able description of everything else that matters (stage params, inputs); it keys
             the resume state, so a changed config starts fresh.
         summary: extra fields for `train.json`.
-        criterion: the stage's `convergence` params (`window`, `loss_tol`); None writes no `convergence`
+        criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`); None writes no `convergence`
             block. See `train/convergence.py`.
         validation: a held-out metric measured after the epochs it names (the day model's val AbsRel).
     """
@@ -459,7 +459,7 @@ def _judge(run: _Run, criterion: Any, validation: Validation | None) -> list[con
     """The convergence checks of a finished run (None without a criterion)."""
     if criterion is None:
         return None
-    return convergence.judge(run.losses, criterion.window, criterion.loss_tol, validation, run.val)
+    return convergence.judge(run.losses, criterion, validation, run.val)
 
 
 def _convergence_fields(checks: list[convergence.Check] | None, validation: Validation | None,
@@ -476,6 +476,7 @@ def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params:
     with atomic_path(out_dir, directory=True) as tmp:
         objective.export(tmp)
         write_text(tmp / "curves.tsv", curves_tsv(run.curves))
+        write_text(tmp / convergence.LOSSES_FILE, convergence.losses_tsv(run.losses))
         if validation is not None and validation.measure is not None:
             write_text(tmp / "val.tsv", convergence.val_tsv(run.val, validation.metric))
         record = {"steps": result.steps, "epochs": result.epochs, "final": result.final,
