@@ -84,6 +84,19 @@ def test_noisy_window_means_by_hand_are_unresolved():
     # h falls as 1 / sqrt(steps); it decides once below | 0.5 - 0.6 |: 10 * (0.400 / 0.1)^2 = 160.0 -> 161
     assert "161 steps would decide it" in check.note and "+/- 0.4 at 0.95 confidence" in check.note
     assert cv.describe(check) == "loss plateau 50 % +/- 40 %: unresolved at 60 %, too short to tell"
+    # h = 0.400 is already below the tolerance 0.6, so no plateau bound is added (it would be 10 * (0.4 / 0.6)^2 < 10)
+    assert cv.steps_to_show_plateau(10, check.half_width, 0.6) == 5 and "can pass only after" not in check.note
+
+
+def test_unresolved_noisy_run_names_the_fewest_steps_a_plateau_needs():
+    # 20 steps alternating 1, 3 (window 0.5 -> w = 10): both window means 2, d = 0; diffs +-2, s = sqrt(4 / 2) =
+    # sqrt(2); h = 1.96 * sqrt(2) * sqrt(2 / 10) / 2 = 0.620: unresolved at tol 0.5 (0 + 0.62 >= 0.5, 0 - 0.62 < 0.5)
+    check = cv.loss_plateau([1.0, 3.0] * 10, window=0.5, tol=0.5, confidence=0.95)
+    assert check.value == 0.0 and check.status == cv.UNRESOLVED
+    assert check.half_width == pytest.approx(cv.z_value(0.95) * math.sqrt(2) * math.sqrt(0.2) / 2)
+    # with d = 0 both bounds agree: 20 * (0.620 / 0.5)^2 = 30.7 -> 31 steps
+    assert cv.steps_to_show_plateau(20, check.half_width, 0.5) == 31 == cv.steps_to_decide(20, 0.0, check.half_width, 0.5)
+    assert "31 steps would decide it" in check.note and "can pass only after at least 31 steps" in check.note
 
 
 def test_quiet_plateau_passes_and_clear_fall_is_shown_changing():

@@ -11,9 +11,10 @@ The criterion of each training stage is its `params.yaml` key `convergence`:
   `confidence`, h = z * s * sqrt(2 / w) / |m_prev| is the half-width of d's interval, and the check is
   ``plateau`` (passed) if |d| + h < loss_tol, ``changing`` if |d| - h >= loss_tol (shown still moving), else
   ``unresolved``: the run is too short for the check to tell, and the note says about how many steps would
-  decide it if d and s stayed as measured (h falls as 1 / sqrt(steps)). `confidence: 0` is the plain criterion |d| <
-  loss_tol, which at a true plateau passes or fails by chance wherever h is near the tolerance. Fewer than
-  `2 / window` steps leave a window empty: not converged.
+  decide it if d and s stayed as measured (h falls as 1 / sqrt(steps)), and the fewest steps at which any
+  plateau could pass (h < loss_tol; a lower bound that does not rest on the noisy d). `confidence: 0` is the
+  plain criterion |d| < loss_tol, which at a true plateau passes or fails by chance wherever h is near the
+  tolerance. Fewer than `2 / window` steps leave a window empty: not converged.
 * val metric (train_day): a held-out metric (lower is better, e.g. day AbsRel on the val split) measured every
   `val_every` epochs and at the last one; converged only if its relative improvement between the last two
   measurements is below `val_tol`. Without a val split the check is recorded as not run and does not block.
@@ -134,6 +135,15 @@ def steps_to_decide(n: int, change: float, half_width: float, tol: float) -> int
     return math.ceil(n * (half_width / abs(abs(change) - tol)) ** 2)
 
 
+def steps_to_show_plateau(n: int, half_width: float, tol: float) -> int:
+    """The fewest steps at which even a perfectly flat loss could pass: where the half-width falls below `tol`.
+
+    A lower bound that needs no measured change: a measured change at these lengths is mostly noise, so
+    `steps_to_decide` can be far too optimistic (reports/experiments/convergence/README.md section 5).
+    """
+    return math.ceil(n * (half_width / tol) ** 2)
+
+
 def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence: float) -> Check:
     """The loss check: mean of the last window vs the window before it, judged against the steps' noise.
 
@@ -165,6 +175,9 @@ def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence:
         note += f"; change +/- {half:.3g} at {confidence:g} confidence (step-to-step spread)"
     if status == UNRESOLVED and abs(change) != tol:
         note += f"; too short to tell: {steps_to_decide(n, change, half, tol)} steps would decide it at this spread"
+        if steps_to_show_plateau(n, half, tol) > n:
+            note += (f" and change; a plateau can pass only after at least {steps_to_show_plateau(n, half, tol)} "
+                     "steps (where the half-width falls below loss_tol)")
     return Check("loss_plateau", change, tol, status == PLATEAU, note, label, half_width=half, status=status)
 
 
