@@ -175,9 +175,10 @@ def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence:
         note += f"; change +/- {half:.3g} at {confidence:g} confidence (step-to-step spread)"
     if status == UNRESOLVED and abs(change) != tol:
         note += f"; too short to tell: {steps_to_decide(n, change, half, tol)} steps would decide it at this spread"
-        if steps_to_show_plateau(n, half, tol) > n:
-            note += (f" and change; a plateau can pass only after at least {steps_to_show_plateau(n, half, tol)} "
-                     "steps (where the half-width falls below loss_tol)")
+        fewest = steps_to_show_plateau(n, half, tol)
+        if fewest > n:
+            note += (f" and change; a plateau can pass only after at least {fewest} steps (where the half-width "
+                     "falls below loss_tol)")
     return Check("loss_plateau", change, tol, status == PLATEAU, note, label, half_width=half, status=status)
 
 
