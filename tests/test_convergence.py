@@ -15,7 +15,8 @@ import torch
 
 from syn2real.config import ConvergenceParams, ParamsError, deep_merge, read_yaml, validate_all
 from syn2real.train import convergence as cv
-from syn2real.train.loop import TrainingInterrupted, fit
+from syn2real.train.distributed import DistInfo
+from syn2real.train.loop import TrainingInterrupted, fit, make_probe, probe_loss
 from test_train_loop import PARAMS, ToyData, ToyObjective
 
 REPO = Path(__file__).resolve().parents[1]
@@ -146,7 +147,8 @@ def test_val_improvement_of_the_last_two_points():
 
 def test_no_val_split_does_not_block():
     v = cv.Validation("abs_rel", "val AbsRel", 1, 0.02, None, "no val split")
-    checks = cv.judge([1.0] * 20, ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95), v, [])
+    checks = cv.judge([1.0] * 20, ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95, probe_batches=0,
+                                                         probe_points=8), v, [])
     assert [c.name for c in checks] == ["loss_plateau", "val_abs_rel_change"]
     assert checks[1].passed and checks[1].value is None and "no val split" in checks[1].note
     block = cv.summary(checks, None)
@@ -215,7 +217,7 @@ def test_day_criterion_needs_its_val_keys():
 # The loop: per-step record, val hook, resume
 
 
-CRITERION = ConvergenceParams(window=1 / 3, loss_tol=0.5, confidence=0)
+CRITERION = ConvergenceParams(window=1 / 3, loss_tol=0.5, confidence=0, probe_batches=0, probe_points=8)
 
 
 def _toy_mse(objective: ToyObjective) -> float:
@@ -230,12 +232,12 @@ def _toy_mse(objective: ToyObjective) -> float:
     return value
 
 
-def _fit(out: Path, state: Path, params=PARAMS, **kw):
+def _fit(out: Path, state: Path, params=PARAMS, criterion=CRITERION, **kw):
     torch.set_num_threads(1)
     objective = ToyObjective(**kw)
     validation = cv.Validation("mse", "val MSE", 2, 0.5, lambda: _toy_mse(objective))
     return fit(objective, ToyData(), params, epochs=3, lr=params.lr, out_dir=out, state_dir=state,
-               config={"toy": 1}, progress=False, criterion=CRITERION, validation=validation)
+               config={"toy": 1}, progress=False, criterion=criterion, validation=validation)
 
 
 def _summary(folder: Path) -> dict:
@@ -284,6 +286,91 @@ def test_validation_does_not_change_training(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------------------
+# The probe: the objective on fixed batches decides the plateau
+
+
+def test_probe_steps_are_evenly_spaced_in_the_last_two_windows():
+    assert cv.probe_steps(100, 0.1, 5) == [82, 84, 86, 88, 90, 92, 94, 96, 98, 100]
+    assert cv.probe_steps(100, 0.1, 8) == [82, 83, 84, 85, 87, 88, 89, 90, 92, 93, 94, 95, 97, 98, 99, 100]
+    assert cv.probe_steps(20, 0.1, 8) == [17, 18, 19, 20]  # windows of 2 steps: every step
+    assert cv.probe_steps(9, 0.1, 8) == []  # a window of 0.9 steps is empty
+
+
+def _rows(steps, values):
+    return [{"step": s, "loss": v} for s, v in zip(steps, values)]
+
+
+def test_probe_plateau_by_hand():
+    # windows of 10 steps at n = 20: prev 1-10, last 11-20; two points each
+    probe = _rows([5, 10, 15, 20], [1.0, 1.02, 0.99, 1.01])
+    check = cv.probe_plateau(probe, 20, 0.5, 0.02, 0.95)
+    # means 1.01 / 1.00: d = 0.01 / 1.01; successive differences 0.02, -0.03, 0.02: s^2 = 0.0017 / 6;
+    # t(0.975, 2 df) = 4.3027; h = 4.3027 * s * sqrt(1/2 + 1/2) / 1.01 = 0.0717
+    assert check.name == "probe_plateau" and check.value == pytest.approx(0.01 / 1.01)
+    assert check.half_width == pytest.approx(4.3027 * math.sqrt(0.0017 / 6) / 1.01, rel=1e-4)
+    assert check.half_width == pytest.approx(0.0717, abs=1e-4)
+    assert check.status == cv.UNRESOLVED and not check.passed and "(t, 2 df)" in check.note
+    # ceil(2 * (0.07171 / (0.02 - 0.0099)) ** 2) = ceil(100.8): points per window that would decide it
+    assert "about 101 probe points per window" in check.note
+    flat = cv.probe_plateau(_rows(range(11, 21), [1.0, 1.001] * 5), 20, 0.25, 0.02, 0.95)
+    assert flat.status == cv.PLATEAU and flat.passed  # windows 11-15 and 16-20, 5 points each
+    falling = cv.probe_plateau(_rows(range(11, 21), [1.2] * 5 + [1.0, 1.001] * 2 + [1.0]), 20, 0.25, 0.02, 0.95)
+    assert falling.status == cv.CHANGING and falling.value == pytest.approx((1.2 - 1.0004) / 1.2)
+    empty = cv.probe_plateau(_rows([15], [1.0]), 20, 0.5, 0.02, 0.95)
+    assert empty.value is None and not empty.passed and "after 0 / 1 steps" in empty.note
+    assert "not finite" in cv.probe_plateau(_rows([5, 15], [1.0, math.nan]), 20, 0.5, 0.02, 0.95).note
+
+
+def test_probe_plateau_with_common_randomness_sees_what_the_step_losses_cannot():
+    """A slowly falling true loss (-3 % per window) under a batch-to-batch spread of 20 %: the per-step check
+    cannot tell, the probe (the same batch every time, so only the model's own jitter of 0.2 % remains) shows it."""
+    rng = random.Random(7)
+    n, window = 400, 0.1
+    truth = [1.0 * (1 - 0.03 / 40) ** i for i in range(n)]
+    steps = [t * (1 + rng.gauss(0, 0.2)) for t in truth]
+    assert cv.loss_plateau(steps, window, 0.02, 0.95).status == cv.UNRESOLVED
+    probe = _rows(cv.probe_steps(n, window, 8), [truth[s - 1] * (1 + rng.gauss(0, 0.002))
+                                                 for s in cv.probe_steps(n, window, 8)])
+    check = cv.probe_plateau(probe, n, window, 0.02, 0.95)
+    assert check.status == cv.CHANGING and check.value == pytest.approx(0.03, abs=0.005)
+
+
+PROBED = dataclasses.replace(CRITERION, probe_batches=1, probe_points=8)
+
+
+def test_probe_decides_and_does_not_change_training(tmp_path):
+    _fit(tmp_path / "a", tmp_path / "sa")
+    torch.set_num_threads(1)
+    objective = ToyObjective()
+    validation = cv.Validation("mse", "val MSE", 2, 0.5, lambda: _toy_mse(objective))
+    fit(objective, ToyData(), PARAMS, epochs=3, lr=PARAMS.lr, out_dir=tmp_path / "b", state_dir=tmp_path / "sb",
+        config={"toy": 1}, progress=False, criterion=PROBED, validation=validation)
+    assert (tmp_path / "a" / "net.pth").read_bytes() == (tmp_path / "b" / "net.pth").read_bytes()
+    a, b = _summary(tmp_path / "a")["convergence"], _summary(tmp_path / "b")["convergence"]
+    assert [c["name"] for c in b["checks"]] == ["probe_plateau", "val_mse_change"]
+    assert b["informational"] == [a["checks"][0]]  # the per-step check, recorded, not deciding
+    assert b["converged"] == all(c["passed"] for c in b["checks"])
+    rows = (tmp_path / "b" / cv.PROBE_FILE).read_text().splitlines()
+    assert rows[0] == "step\tloss" and [int(r.split("\t")[0]) for r in rows[1:]] == list(range(7, 19))
+    # the last probe value is the trained objective's loss on the probe, measured again now
+    probe = make_probe(ToyData(), PARAMS, 3, PROBED, DistInfo(0, 1, 0), torch.device("cpu"))
+    assert sorted(probe.steps) == list(range(7, 19)) and len(probe.batches) == 1
+    again = probe_loss(objective, probe, PARAMS)
+    assert float(rows[-1].split("\t")[1]) == again and probe_loss(objective, probe, PARAMS) == again
+
+
+def test_resumed_probed_run_matches_the_uninterrupted_one(tmp_path):
+    _fit(tmp_path / "a", tmp_path / "sa", criterion=PROBED)
+    with pytest.raises(TrainingInterrupted, match="step 10"):
+        _fit(tmp_path / "b", tmp_path / "sb", criterion=PROBED, term_at=14)  # the probe call after step 10
+    _fit(tmp_path / "b", tmp_path / "sb", criterion=PROBED)
+    a, b = _summary(tmp_path / "a"), _summary(tmp_path / "b")
+    assert b["resumed_from_step"] == 10 and a["convergence"] == b["convergence"]
+    assert (tmp_path / "a" / cv.PROBE_FILE).read_bytes() == (tmp_path / "b" / cv.PROBE_FILE).read_bytes()
+    assert (tmp_path / "a" / "net.pth").read_bytes() == (tmp_path / "b" / "net.pth").read_bytes()
+
+
+# ---------------------------------------------------------------------------------------------------------
 # The day stage end to end on the tiny profile's world: train.json's block, val.tsv, the evaluate stage's number
 
 
@@ -296,7 +383,8 @@ def tiny_day(module_tmp):
 
     root = module_tmp.mktemp("day")
     raw = deep_merge(read_yaml(REPO / "params.yaml"), read_yaml(REPO / "params" / "tiny.yaml"))
-    raw = deep_merge(raw, {"train_day": {"epochs": 2, "convergence": {"val_every": 1}}})
+    # window 0.5 of the 4 steps: windows of 2 steps, so the probe is measured after every step
+    raw = deep_merge(raw, {"train_day": {"epochs": 2, "convergence": {"val_every": 1, "window": 0.5}}})
     params = root / "params.yaml"
     params.write_text(yaml.safe_dump(raw, sort_keys=False))
     raw_dir, index, out = root / "raw", root / "index", root / "day"
@@ -311,7 +399,10 @@ def tiny_day(module_tmp):
 def test_train_day_states_whether_it_converged(tiny_day, capsys):
     root, params, index, out = tiny_day
     block = _summary(out)["convergence"]
-    assert [c["name"] for c in block["checks"]] == ["loss_plateau", "val_abs_rel_change"]
+    assert [c["name"] for c in block["checks"]] == ["probe_plateau", "val_abs_rel_change"]
+    assert [c["name"] for c in block["informational"]] == ["loss_plateau"]
+    probe_rows = (out / cv.PROBE_FILE).read_text().splitlines()
+    assert [line.split("\t")[0] for line in probe_rows] == ["step", "1", "2", "3", "4"]
     assert isinstance(block["converged"], bool) and block["converged"] == all(c["passed"] for c in block["checks"])
     assert [r["epoch"] for r in block["val_curve"]] == [1, 2]
     assert block["checks"][1]["value"] is not None  # two val points: the change is measured
@@ -344,5 +435,6 @@ def test_an_index_without_daytime_val_samples_skips_the_val_check(tiny_day, tmp_
     args = type("Args", (), {"index": copy, "dataset": "nuscenes"})()
     validation = day_validation(args, load_params(params), model=None, device=torch.device("cpu"))
     assert validation.measure is None and "no val split" in validation.missing
-    check = cv.judge([1.0] * 20, ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0), validation, [])[1]
+    check = cv.judge([1.0] * 20, ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0, probe_batches=0,
+                                                   probe_points=8), validation, [])[1]
     assert check.passed and "no val split" in check.note

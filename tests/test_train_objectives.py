@@ -18,12 +18,14 @@ MODEL = ModelParams(num_layers=18, init="random", pretrained_path=None, cost_vol
 DAY = TrainDayParams(consistency=True, warp_pose="predicted", pose_gt_weight=1.0, init_depth=None, epochs=1, lr=1e-4,
                      ssim_weight=0.85, smoothness_weight=1e-3, velocity_weight=0.02, freeze_teacher_epoch=1,
                      static_camera_p=0.25, zero_pose_p=0.25,
-                     convergence=DayConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95, val_tol=0.02,
+                     convergence=DayConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95, probe_batches=0,
+                                                      probe_points=8, val_tol=0.02,
                                                       val_every=1))
 RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", batch_norm="train", epochs=1, beta=1.0, epsilon=1.0,
                    cd_weight=1.0, kl_weight=0.01, cv_weight=1.0, pose_weight=1.0, gan_weight=0.01,
                    static_camera_p=0.25, zero_pose_p=0.25, variants={},
-                   convergence=ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95))
+                   convergence=ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95, probe_batches=0,
+                                                 probe_points=8))
 PRIOR = PriorParams(num_bins=10, min_depth=3.5, max_depth=80.0, softness=0.05)
 STUDENT = ("encoder", "depth", "pose_encoder", "pose")
 

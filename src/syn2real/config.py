@@ -360,10 +360,15 @@ class ConvergenceParams:
         loss_tol: relative tolerance of that loss plateau check.
         confidence: level at which the plateau must be shown beyond the per-step noise (0: the point value
             alone decides).
+        probe_batches: fixed training batches whose loss (eval mode, fixed randomness) is measured in the last
+            two windows and decides the plateau instead of the per-step losses; 0: the per-step losses decide.
+        probe_points: probe measurements per window, at evenly spaced steps.
     """
     window: Annotated[Float, Field(gt=0, le=0.5)]
     loss_tol: Positive
     confidence: Annotated[Float, Field(ge=0, lt=1)]
+    probe_batches: NonNegInt
+    probe_points: Count
 
 
 @section

@@ -15,6 +15,14 @@ The criterion of each training stage is its `params.yaml` key `convergence`:
   plateau could pass (h < loss_tol; a lower bound that does not rest on the noisy d). `confidence: 0` is the
   plain criterion |d| < loss_tol, which at a true plateau passes or fails by chance wherever h is near the
   tolerance. Fewer than `2 / window` steps leave a window empty: not converged.
+* probe plateau (`probe_batches` > 0, then it decides instead of the loss plateau): a step's loss is one
+  batch's, and batches differ far more than the model does between steps (RA: ~24 % of the loss per step), so
+  the per-step series needs thousands of steps to show a plateau. The probe loss is the objective on the same
+  `probe_batches` fixed training batches, in eval mode with the same randomness every time, measured after
+  `probe_points` evenly spaced steps of each of the two windows: the same comparison of window means with
+  common random numbers, so what differs between two probe values is the model alone. Its half-width uses the
+  successive-difference spread of the probe values (the model's own step-to-step jitter) and Student's t with
+  2 k - 2 degrees of freedom (k points per window). The per-step check is still recorded, as information.
 * val metric (train_day): a held-out metric (lower is better, e.g. day AbsRel on the val split) measured every
   `val_every` epochs and at the last one; converged only if its relative improvement between the last two
   measurements is below `val_tol`. Without a val split the check is recorded as not run and does not block.
@@ -29,9 +37,12 @@ import math
 import statistics
 from typing import Any, Callable, Sequence
 
+from syn2real.report.seed_interval import student_t_quantile
+
 # Floating-point slack of the window arithmetic (0.29 * 100 = 28.999999999999996 must give 29 steps).
 _EPS = 1e-9
 LOSSES_FILE = "losses.tsv"  # the per-step total losses the loss check judged, in the weights folder
+PROBE_FILE = "probe.tsv"  # the probe losses the probe check judged (step, loss), in the weights folder
 # What the loss plateau check could show: a plateau (passed), a change beyond the tolerance, or neither.
 PLATEAU, CHANGING, UNRESOLVED = "plateau", "changing", "unresolved"
 
@@ -144,6 +155,19 @@ def steps_to_show_plateau(n: int, half_width: float, tol: float) -> int:
     return math.ceil(n * (half_width / tol) ** 2)
 
 
+def _compare_windows(prev: Sequence[float], last: Sequence[float], quantile: float
+                     ) -> tuple[float | None, float, float, float]:
+    """(d, h, mean_prev, mean_last): the relative change of the window means and its half-width.
+
+    h = quantile * s * sqrt(1 / len(prev) + 1 / len(last)) / |mean_prev|, s the successive-difference spread of
+    prev + last (in order); d is None where only mean_prev is 0.
+    """
+    prev_mean, last_mean = sum(prev) / len(prev), sum(last) / len(last)
+    spread = step_spread(list(prev) + list(last)) if len(prev) + len(last) > 1 else 0.0
+    half = quantile * spread * math.sqrt(1 / len(prev) + 1 / len(last)) / abs(prev_mean or 1.0)
+    return relative_change(prev_mean, last_mean), half, prev_mean, last_mean
+
+
 def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence: float) -> Check:
     """The loss check: mean of the last window vs the window before it, judged against the steps' noise.
 
@@ -162,14 +186,12 @@ def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence:
         need = math.ceil(1 / window - _EPS)
         return Check("loss_plateau", None, tol, False, f"only {n} steps: a window of {window:g} of them is "
                      f"empty; two windows need at least {need} steps (train longer or raise window)", label)
-    prev, last = losses[n - 2 * w:n - w], losses[n - w:]
-    prev_mean, last_mean = sum(prev) / w, sum(last) / w
+    change, half, prev_mean, last_mean = _compare_windows(losses[n - 2 * w:n - w], losses[n - w:],
+                                                          z_value(confidence))
     note = (f"mean loss {last_mean:.6g} over steps {n - w + 1}-{n} vs {prev_mean:.6g} over steps "
             f"{n - 2 * w + 1}-{n - w}")
-    change = relative_change(prev_mean, last_mean)
     if change is None:
         return Check("loss_plateau", None, tol, False, note, label)
-    half = z_value(confidence) * step_spread(losses[n - 2 * w:]) * math.sqrt(2 / w) / abs(prev_mean or 1.0)
     status = plateau_status(change, half, tol)
     if confidence > 0:
         note += f"; change +/- {half:.3g} at {confidence:g} confidence (step-to-step spread)"
@@ -180,6 +202,59 @@ def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence:
             note += (f" and change; a plateau can pass only after at least {fewest} steps (where the half-width "
                      "falls below loss_tol)")
     return Check("loss_plateau", change, tol, status == PLATEAU, note, label, half_width=half, status=status)
+
+
+def probe_steps(n: int, window: float, points: int) -> list[int]:
+    """The 1-based steps after which the probe loss is measured: `points` evenly spaced steps ending each of
+    the last two windows' sub-intervals (every step of a window shorter than `points`); [] if a window is empty.
+    """
+    w = window_steps(n, window)
+    if w < 1:
+        return []
+    return sorted({start + math.ceil(j * w / points - _EPS) for start in (n - 2 * w, n - w)
+                   for j in range(1, points + 1)})
+
+
+def probe_quantile(confidence: float, points: int) -> float:
+    """Student's t quantile of `confidence` with 2 k - 2 degrees of freedom (0 for confidence 0)."""
+    if confidence <= 0:
+        return 0.0
+    return student_t_quantile(0.5 + confidence / 2, max(2 * points - 2, 1))
+
+
+def probe_plateau(probe: Sequence[dict[str, float]], n: int, window: float, tol: float,
+                  confidence: float) -> Check:
+    """The probe check: mean probe loss of the last window vs the window before it (see the module docstring).
+
+    Args:
+        probe: rows ``{"step", "loss"}`` (1-based step after which it was measured), in step order.
+        n: the run's number of steps (the windows are those of `loss_plateau` on n steps).
+        window, tol, confidence: as for `loss_plateau`.
+
+    Returns:
+        a `Check` named ``probe_plateau``: `value` |d|, `half_width` h, `status`; passed iff `PLATEAU`.
+    """
+    w, label = window_steps(n, window), "probe loss plateau"
+    prev = [r["loss"] for r in probe if n - 2 * w < r["step"] <= n - w]
+    last = [r["loss"] for r in probe if n - w < r["step"] <= n]
+    if w < 1 or not prev or not last:
+        return Check("probe_plateau", None, tol, False, f"no probe loss in one of the two windows of the {n} "
+                     f"steps (measured after {len(prev)} / {len(last)} steps; train longer or raise window)", label)
+    if not all(math.isfinite(v) for v in prev + last):
+        return Check("probe_plateau", None, tol, False, "a probe loss is not finite", label)
+    k = min(len(prev), len(last))
+    change, half, prev_mean, last_mean = _compare_windows(prev, last, probe_quantile(confidence, k))
+    note = (f"mean probe loss {last_mean:.6g} after {len(last)} steps in {n - w + 1}-{n} vs {prev_mean:.6g} "
+            f"after {len(prev)} steps in {n - 2 * w + 1}-{n - w}")
+    if change is None:
+        return Check("probe_plateau", None, tol, False, note, label)
+    status = plateau_status(change, half, tol)
+    if confidence > 0:
+        note += f"; change +/- {half:.3g} at {confidence:g} confidence (t, {max(2 * k - 2, 1)} df)"
+    if status == UNRESOLVED and abs(change) != tol:
+        note += (f"; too short to tell: about {steps_to_decide(k, change, half, tol)} probe points per window "
+                 f"would decide it at this spread (a window has {w} steps)")
+    return Check("probe_plateau", change, tol, status == PLATEAU, note, label, half_width=half, status=status)
 
 
 def validation_epochs(epochs: int, every: int) -> list[int]:
@@ -217,22 +292,39 @@ def not_checked(validation: Validation) -> Check:
 
 
 def judge(losses: Sequence[float], criterion: Any, validation: Validation | None,
-          val_curve: Sequence[dict[str, float]]) -> list[Check]:
-    """All checks of one run: the loss plateau, then the val check when the stage has a validation.
+          val_curve: Sequence[dict[str, float]], probe: Sequence[dict[str, float]] = ()) -> list[Check]:
+    """The checks that decide a run: the probe plateau (`probe_batches` > 0) or else the loss plateau, then the
+    val check when the stage has a validation.
 
     Args:
-        criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`).
+        criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`, `probe_batches`).
+        probe: the probe rows (see `probe_plateau`).
     """
-    checks = [loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)]
+    if getattr(criterion, "probe_batches", 0):
+        first = probe_plateau(probe, len(losses), criterion.window, criterion.loss_tol, criterion.confidence)
+    else:
+        first = loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)
+    checks = [first]
     if validation is not None:
         checks.append(not_checked(validation) if validation.measure is None else
                       val_improvement(val_curve, validation.metric, validation.tol, validation.label))
     return checks
 
 
-def summary(checks: Sequence[Check], val_curve: Sequence[dict[str, float]] | None) -> dict[str, Any]:
-    """The ``convergence`` block of train.json: verdict, checks, and the val curve where there is one."""
+def informational(losses: Sequence[float], criterion: Any) -> list[Check]:
+    """Checks recorded but not deciding: the per-step loss plateau where the probe decides."""
+    if not getattr(criterion, "probe_batches", 0):
+        return []
+    return [loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)]
+
+
+def summary(checks: Sequence[Check], val_curve: Sequence[dict[str, float]] | None,
+            also: Sequence[Check] = ()) -> dict[str, Any]:
+    """The ``convergence`` block of train.json: verdict, checks, the checks recorded but not deciding (`also`,
+    under ``informational``), and the val curve where there is one."""
     out: dict[str, Any] = {"converged": all(c.passed for c in checks), "checks": [c.as_json() for c in checks]}
+    if also:
+        out["informational"] = [c.as_json() for c in also]
     if val_curve is not None:
         out["val_curve"] = [dict(r) for r in val_curve]
     return out
@@ -272,6 +364,11 @@ def val_tsv(curve: Sequence[dict[str, float]], metric: str) -> str:
 def losses_tsv(losses: Sequence[float]) -> str:
     """The per-step total losses as TSV: step (1-based), loss (repr: read back, the same float)."""
     return "step\tloss\n" + "".join(f"{i}\t{float(v)!r}\n" for i, v in enumerate(losses, 1))
+
+
+def probe_tsv(probe: Sequence[dict[str, float]]) -> str:
+    """The probe losses as TSV: step (after which it was measured), loss (repr)."""
+    return "step\tloss\n" + "".join(f"{int(r['step'])}\t{float(r['loss'])!r}\n" for r in probe)
 
 
 def read_losses(text: str) -> list[float]:

@@ -7,8 +7,10 @@ processes, a tqdm bar, a per-term `curves.tsv` and a `train.json` summary, and r
 stderr and stage_times.tsv): a rerun writes the same bytes, so a forced rerun does not restale what follows.
 
 Convergence (`train/convergence.py`): besides the curves (interval means every `log_every` steps) the loop keeps
-the total loss of every step and, when the stage gives a `Validation`, a val metric measured between epochs;
-both live in the resume state, and train.json's `convergence` block judges them.
+the total loss of every step, the probe loss (the objective on fixed batches, measured after the steps
+`convergence.probe_steps` names) and, when the stage gives a `Validation`, a val metric measured between
+epochs; all live in the resume state, and train.json's `convergence` block judges them. The probe and the val
+measurement restore every generator and the train mode, so a run trains exactly as one without them.
 
 Bit-exact resume rests on three rules: the data order is a pure function of (seed, epoch) (a seeded
 DistributedSampler; done steps are skipped), every sample's augmentation randomness is seeded from
@@ -18,6 +20,7 @@ steps ran in this process.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import random
@@ -29,7 +32,7 @@ from typing import Any, Iterator
 
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Dataset, DistributedSampler
+from torch.utils.data import DataLoader, Dataset, DistributedSampler, default_collate
 from tqdm import tqdm
 
 from syn2real.config import TrainParams
@@ -42,7 +45,9 @@ from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
 # Part of the resume key: a state written by a loop that kept other records is never resumed.
-STATE_VERSION = 2
+STATE_VERSION = 3
+# The (epoch, index) key of the probe batches' augmentation draws: no training epoch reaches it.
+PROBE_EPOCH = 1_000_003
 
 
 class TrainingInterrupted(UserError):
@@ -189,13 +194,16 @@ class _Run:
     last: dict[str, float] = dataclasses.field(default_factory=dict)
     losses: list[float] = dataclasses.field(default_factory=list)  # total loss of every step (rank mean)
     val: list[dict[str, float]] = dataclasses.field(default_factory=list)  # val curve rows (main rank)
+    probe: list[dict[str, float]] = dataclasses.field(default_factory=list)  # probe loss rows {step, loss}
+    probe_set: "Probe | None" = None  # the fixed batches and the steps to measure them after (not saved)
 
     def state(self) -> dict[str, Any]:
         return {"key": self.key, "epoch": self.epoch, "step_in_epoch": self.step_in_epoch,
                 "global_step": self.global_step, "objective": self.objective.state_dict(),
                 "optimizer": checkpoint.optimizer_state(self.optimizer), "scheduler": self.scheduler.state_dict(),
                 "scaler": self.scaler.state_dict(), "rng": checkpoint.rng_state(), "curves": self.curves,
-                "pending": self.pending, "last": self.last, "losses": self.losses, "val": self.val}
+                "pending": self.pending, "last": self.last, "losses": self.losses, "val": self.val,
+                "probe": self.probe}
 
     def restore(self, state: dict[str, Any]) -> None:
         self.objective.load_state_dict(state["objective"])
@@ -203,8 +211,64 @@ class _Run:
         self.scheduler.load_state_dict(state["scheduler"])
         self.scaler.load_state_dict(state["scaler"])
         checkpoint.set_rng_state(state["rng"])
-        for name in ("epoch", "step_in_epoch", "global_step", "curves", "pending", "last", "losses", "val"):
+        for name in ("epoch", "step_in_epoch", "global_step", "curves", "pending", "last", "losses", "val",
+                     "probe"):
             setattr(self, name, state[name])
+
+
+@dataclasses.dataclass(frozen=True)
+class Probe:
+    """The probe: fixed training batches (on the device) and the 1-based steps after which their loss is measured."""
+
+    batches: list[Any]
+    steps: frozenset[int]
+
+
+@contextlib.contextmanager
+def _rng_preserved() -> Iterator[None]:
+    """Every generator (Python, NumPy, torch) as it was on entry, whatever the block draws."""
+    rng = checkpoint.rng_state()
+    try:
+        yield
+    finally:
+        checkpoint.set_rng_state(rng)
+
+
+def make_probe(dataset: Dataset, params: TrainParams, epochs: int, criterion: Any, info: DistInfo,
+               device: torch.device) -> Probe | None:
+    """The probe of a run, or None where `criterion.probe_batches` is 0 (or there is no criterion).
+
+    The samples are a seeded draw of `probe_batches * batch_size` training indices, augmented from
+    (seed, PROBE_EPOCH, index); every rank builds the same global batches, so the probe loss does not depend
+    on the process count.
+    """
+    count = getattr(criterion, "probe_batches", 0) * params.batch_size
+    if not count or not len(dataset):  # type: ignore[arg-type]
+        return None
+    per_rank = distributed.check_batch(params.batch_size, info)
+    steps = ResumableBatchSampler(dataset, info, params.seed, per_rank, 0).steps() * epochs
+    with _rng_preserved():
+        order = torch.randperm(len(dataset), generator=torch.Generator().manual_seed(
+            derived_seed(params.seed, PROBE_EPOCH)))[:count].tolist()
+        if hasattr(dataset, "set_epoch"):  # the loader sets each training epoch again
+            dataset.set_epoch(PROBE_EPOCH)
+        items = [SeededItems(dataset, params.seed)[(PROBE_EPOCH, i)] for i in order]
+    batches = [to_device(default_collate(items[b:b + params.batch_size]), device, params.channels_last)
+               for b in range(0, len(items), params.batch_size)]
+    return Probe(batches, frozenset(convergence.probe_steps(steps, criterion.window, criterion.probe_points)))
+
+
+def probe_loss(objective: Any, probe: Probe, params: TrainParams) -> float:
+    """The objective's mean total loss on the probe batches: eval mode, no grad, step randomness seeded from
+    (seed, PROBE_EPOCH, batch) every time; the train mode and every generator are restored afterwards."""
+    total = 0.0
+    with _rng_preserved(), torch.no_grad(), autocast(objective.device, params.precision):
+        objective.eval_mode()
+        for b, batch in enumerate(probe.batches):
+            seed_everything(derived_seed(params.seed, PROBE_EPOCH, b))
+            total += float(objective.step(batch)["loss"])
+    objective.train_mode()
+    return total / len(probe.batches)
 
 
 def _train_step(run: _Run, batch: Any, params: TrainParams, info: DistInfo, state_dir: Path) -> dict:
@@ -304,9 +368,8 @@ def _validate(run: _Run, validation: Validation | None, epochs: int, info: DistI
     if (validation is None or validation.measure is None or not info.main
             or run.epoch not in convergence.validation_epochs(epochs, validation.every)):
         return
-    rng = checkpoint.rng_state()
-    value = validation.measure()
-    checkpoint.set_rng_state(rng)
+    with _rng_preserved():
+        value = validation.measure()
     if value is None or not math.isfinite(value):
         print(f"{validation.label} after epoch {run.epoch}: no image scored", file=sys.stderr)
         return
@@ -331,6 +394,8 @@ def _epoch(run: _Run, dataset: Dataset, params: TrainParams, info: DistInfo, sta
         run.global_step += 1
         seen += params.batch_size
         _log(run, terms, params, info, end=run.step_in_epoch == total)
+        if run.probe_set is not None and run.global_step in run.probe_set.steps:
+            run.probe.append({"step": run.global_step, "loss": probe_loss(run.objective, run.probe_set, params)})
         bar.update(1)
         bar.set_postfix(loss=f"{float(terms['loss']):.4f}", sps=f"{seen / (time.perf_counter() - t0):.1f}")
         if (run.global_step % params.checkpoint_every == 0 or sigterm.raised) and info.main:
@@ -375,7 +440,10 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
     info = distributed.current()
     # `auto` becomes what this device runs natively, so train.json and the resume key name the real one.
     params = dataclasses.replace(params, precision=resolve_precision(params.precision, objective.device))
-    run = _start(objective, params, epochs, lr, config, state_dir, info)
+    # The probe's schedule is part of what the resume state records, so it keys the state too.
+    probe_key = [getattr(criterion, k, None) for k in ("window", "probe_batches", "probe_points")]
+    run = _start(objective, params, epochs, lr, {"config": config, "probe": probe_key}, state_dir, info)
+    run.probe_set = make_probe(dataset, params, epochs, criterion, info, objective.device)
     resumed, t0 = run.global_step, time.perf_counter()
     seen = _run_epochs(run, dataset, params, epochs, Path(state_dir), validation, info, progress)
     wall = time.perf_counter() - t0
@@ -433,7 +501,7 @@ def _finish(run: _Run, result: FitResult, params: TrainParams, out_dir: Path, su
     checks = _judge(run, criterion, validation)
     result.converged = None if checks is None else all(c.passed for c in checks)
     _export(run.objective, run, result, out_dir, params,
-            {**(summary or {}), **_convergence_fields(checks, validation, run)}, config, validation)
+            {**(summary or {}), **_convergence_fields(checks, validation, run, criterion)}, config, validation)
     if checks is not None:
         print(convergence.verdict_line(checks), file=sys.stderr)
     print(f"{result.steps} steps ({seen} samples) in {result.wall_s:.1f} s: {result.samples_per_s:.2f} samples/s",
@@ -459,16 +527,17 @@ def _judge(run: _Run, criterion: Any, validation: Validation | None) -> list[con
     """The convergence checks of a finished run (None without a criterion)."""
     if criterion is None:
         return None
-    return convergence.judge(run.losses, criterion, validation, run.val)
+    return convergence.judge(run.losses, criterion, validation, run.val, run.probe)
 
 
 def _convergence_fields(checks: list[convergence.Check] | None, validation: Validation | None,
-                        run: _Run) -> dict[str, Any]:
+                        run: _Run, criterion: Any) -> dict[str, Any]:
     """train.json's `convergence` block (empty without a criterion)."""
     if checks is None:
         return {}
     measured = validation is not None and validation.measure is not None
-    return {"convergence": convergence.summary(checks, run.val if measured else None)}
+    return {"convergence": convergence.summary(checks, run.val if measured else None,
+                                               convergence.informational(run.losses, criterion))}
 
 
 def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params: TrainParams,
@@ -477,6 +546,8 @@ def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params:
         objective.export(tmp)
         write_text(tmp / "curves.tsv", curves_tsv(run.curves))
         write_text(tmp / convergence.LOSSES_FILE, convergence.losses_tsv(run.losses))
+        if run.probe:
+            write_text(tmp / convergence.PROBE_FILE, convergence.probe_tsv(run.probe))
         if validation is not None and validation.measure is not None:
             write_text(tmp / "val.tsv", convergence.val_tsv(run.val, validation.metric))
         record = {"steps": result.steps, "epochs": result.epochs, "final": result.final,

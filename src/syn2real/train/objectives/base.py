@@ -68,6 +68,11 @@ class ModuleObjective:
         for m in self.frozen.values():
             m.eval()  # frozen BatchNorm keeps its running statistics
 
+    def eval_mode(self) -> None:
+        """Every network in eval mode (the loop's probe loss; `train_mode` restores training)."""
+        for m in self.modules().values():
+            m.eval()
+
     def state_dict(self) -> dict[str, Any]:
         state = {name: m.state_dict() for name, m in self.trainable.items()}
         state["_extra"] = self.extra_state()
