@@ -387,13 +387,13 @@ train_day:
     # unresolved). 0 = the plain point criterion |change| < loss_tol, which at these lengths passes or fails
     # by chance (reports/experiments/convergence/README.md section 1). 0.95: a pass is evidence of a plateau.
     confidence: 0.95
-    # The probe: a step's loss is one batch's, and batches differ far more than the model between steps, so
-    # the per-step series would need thousands of steps to show a plateau. With probe_batches > 0 the
-    # objective's loss on that many fixed training batches (eval mode, the same randomness each time) is
-    # measured after probe_points evenly spaced steps of each window and decides instead (t interval,
-    # 2 probe_points - 2 df); the per-step check stays in train.json as information. 0 = per-step decides.
-    probe_batches: 2           # 16 samples at batch 8; each measurement costs ~2 forward passes
-    probe_points: 8            # measurements per window (every step where a window is shorter)
+    # The probe (recorded in train.json convergence.probe and probe.tsv, never deciding): the objective's loss
+    # on probe_batches fixed training batches (eval mode, the same randomness each time) after probe_points
+    # evenly spaced steps of each window, so it moves with the model alone, not with the batches. It showed
+    # that the model itself wanders by 10-30 % of the loss in slow swings (convergence README section 6), so
+    # it gives no interval of its own. 0 = no probe (default: it costs ~2 forward passes per measurement).
+    probe_batches: 0
+    probe_points: 8            # probe measurements per window (every step where a window is shorter)
     val_tol: 0.02              # val check: day AbsRel improved by < 2 % between the last two measurements
     # Epochs between measurements of the day AbsRel on the val split (its daytime samples, multi-frame, raw
     # metric scale, md4all protocol with evaluate's caps/clamp/precision; also after the last epoch, and into
@@ -423,7 +423,7 @@ train_sa:
     window: 0.1                # share of the steps in one window (0 < window <= 0.5)
     loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
     confidence: 0.95           # shown beyond the per-step noise at this level (see train_day.convergence)
-    probe_batches: 2           # fixed batches whose loss decides the plateau (see train_day.convergence)
+    probe_batches: 0           # fixed batches of the probe, 0 = none (see train_day.convergence)
     probe_points: 8            # probe measurements per window
 
 # Stage `train_ra`: Real Adaptation L_real = alpha_1 L_cd + alpha_2 L_KL + alpha_3 L_cv + alpha_4 L_T (paper
@@ -458,7 +458,7 @@ train_ra:
     window: 0.1                # share of the steps in one window (0 < window <= 0.5)
     loss_tol: 0.02             # loss plateau: mean total loss of the last window within 2 % of the window before
     confidence: 0.95           # shown beyond the per-step noise at this level (see train_day.convergence)
-    probe_batches: 2           # fixed batches whose loss decides the plateau (see train_day.convergence)
+    probe_batches: 0           # fixed batches of the probe, 0 = none (see train_day.convergence)
     probe_points: 8            # probe measurements per window
 
 # Stage `evaluate`: metrics per condition (raw metric-scale as primary, per-image median scaling as second mode).

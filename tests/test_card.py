@@ -47,11 +47,6 @@ def test_params_digest_follows_the_settings_only():
 def test_converged_and_not_judged():
     yes = {**RECORD, "convergence": {"converged": True, "checks": [{"name": "loss_plateau", "passed": True}]}}
     assert _rows(card.render(Path("m/d/r"), yes, 1e-4))["converged"] == "yes: loss_plateau passed"
-    probed = {**RECORD, "convergence": {"converged": True, "checks": [{"name": "probe_plateau", "passed": True}],
-                                        "informational": [{"name": "loss_plateau", "passed": False,
-                                                           "status": "unresolved"}]}}
-    assert _rows(card.render(Path("m/d/r"), probed, 1e-4))["converged"] == \
-        "yes: probe_plateau passed (recorded, not deciding: loss_plateau unresolved)"
     none = {k: v for k, v in RECORD.items() if k != "convergence"}
     assert _rows(card.render(Path("m/d/r"), none, 1e-4))["converged"].startswith("not judged")
 

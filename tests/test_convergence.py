@@ -300,45 +300,26 @@ def _rows(steps, values):
     return [{"step": s, "loss": v} for s, v in zip(steps, values)]
 
 
-def test_probe_plateau_by_hand():
+def test_probe_record_by_hand():
     # windows of 10 steps at n = 20: prev 1-10, last 11-20; two points each
-    probe = _rows([5, 10, 15, 20], [1.0, 1.02, 0.99, 1.01])
-    check = cv.probe_plateau(probe, 20, 0.5, 0.02, 0.95)
-    # means 1.01 / 1.00: d = 0.01 / 1.01; successive differences 0.02, -0.03, 0.02: s^2 = 0.0017 / 6;
-    # t(0.975, 2 df) = 4.3027; h = 4.3027 * s * sqrt(1/2 + 1/2) / 1.01 = 0.0717
-    assert check.name == "probe_plateau" and check.value == pytest.approx(0.01 / 1.01)
-    assert check.half_width == pytest.approx(4.3027 * math.sqrt(0.0017 / 6) / 1.01, rel=1e-4)
-    assert check.half_width == pytest.approx(0.0717, abs=1e-4)
-    assert check.status == cv.UNRESOLVED and not check.passed and "(t, 2 df)" in check.note
-    # ceil(2 * (0.07171 / (0.02 - 0.0099)) ** 2) = ceil(100.8): points per window that would decide it
-    assert "about 101 probe points per window" in check.note
-    flat = cv.probe_plateau(_rows(range(11, 21), [1.0, 1.001] * 5), 20, 0.25, 0.02, 0.95)
-    assert flat.status == cv.PLATEAU and flat.passed  # windows 11-15 and 16-20, 5 points each
-    falling = cv.probe_plateau(_rows(range(11, 21), [1.2] * 5 + [1.0, 1.001] * 2 + [1.0]), 20, 0.25, 0.02, 0.95)
-    assert falling.status == cv.CHANGING and falling.value == pytest.approx((1.2 - 1.0004) / 1.2)
-    empty = cv.probe_plateau(_rows([15], [1.0]), 20, 0.5, 0.02, 0.95)
-    assert empty.value is None and not empty.passed and "after 0 / 1 steps" in empty.note
-    assert "not finite" in cv.probe_plateau(_rows([5, 15], [1.0, math.nan]), 20, 0.5, 0.02, 0.95).note
-
-
-def test_probe_plateau_with_common_randomness_sees_what_the_step_losses_cannot():
-    """A slowly falling true loss (-3 % per window) under a batch-to-batch spread of 20 %: the per-step check
-    cannot tell, the probe (the same batch every time, so only the model's own jitter of 0.2 % remains) shows it."""
-    rng = random.Random(7)
-    n, window = 400, 0.1
-    truth = [1.0 * (1 - 0.03 / 40) ** i for i in range(n)]
-    steps = [t * (1 + rng.gauss(0, 0.2)) for t in truth]
-    assert cv.loss_plateau(steps, window, 0.02, 0.95).status == cv.UNRESOLVED
-    probe = _rows(cv.probe_steps(n, window, 8), [truth[s - 1] * (1 + rng.gauss(0, 0.002))
-                                                 for s in cv.probe_steps(n, window, 8)])
-    check = cv.probe_plateau(probe, n, window, 0.02, 0.95)
-    assert check.status == cv.CHANGING and check.value == pytest.approx(0.03, abs=0.005)
+    record = cv.probe_record(_rows([5, 10, 15, 20], [1.0, 1.02, 0.99, 1.01]), 20, 0.5)
+    assert record["points"] == [2, 2] and record["change"] == pytest.approx(0.01 / 1.01)
+    # mean 1.005; deviations -0.005, 0.015, -0.015, 0.005: sd = sqrt(0.0005 / 3), lag-1 = -0.000375 / 0.0005
+    assert record["spread"] == pytest.approx(math.sqrt(0.0005 / 3) / 1.005)
+    assert record["lag1_autocorrelation"] == pytest.approx(-0.75)
+    assert "recorded, not deciding" in record["note"]
+    slow = cv.probe_record(_rows(range(11, 21), [1, 2, 3, 4, 5, 5, 4, 3, 2, 1]), 20, 0.25)
+    assert slow["lag1_autocorrelation"] == pytest.approx(12 / 20)  # a slow swing: neighbours alike
+    empty = cv.probe_record(_rows([15], [1.0]), 20, 0.5)
+    assert empty["points"] == [0, 1] and empty["change"] is None and empty["spread"] is None
+    assert cv.probe_record(_rows([5, 15], [1.0, math.nan]), 20, 0.5)["change"] is None
+    assert cv.lag1_autocorrelation([1.0, 1.0, 1.0]) is None and cv.lag1_autocorrelation([1.0, 2.0]) is None
 
 
 PROBED = dataclasses.replace(CRITERION, probe_batches=1, probe_points=8)
 
 
-def test_probe_decides_and_does_not_change_training(tmp_path):
+def test_probe_is_recorded_and_does_not_change_training(tmp_path):
     _fit(tmp_path / "a", tmp_path / "sa")
     torch.set_num_threads(1)
     objective = ToyObjective()
@@ -347,16 +328,16 @@ def test_probe_decides_and_does_not_change_training(tmp_path):
         config={"toy": 1}, progress=False, criterion=PROBED, validation=validation)
     assert (tmp_path / "a" / "net.pth").read_bytes() == (tmp_path / "b" / "net.pth").read_bytes()
     a, b = _summary(tmp_path / "a")["convergence"], _summary(tmp_path / "b")["convergence"]
-    assert [c["name"] for c in b["checks"]] == ["probe_plateau", "val_mse_change"]
-    assert b["informational"] == [a["checks"][0]]  # the per-step check, recorded, not deciding
-    assert b["converged"] == all(c["passed"] for c in b["checks"])
+    assert b["checks"] == a["checks"] and "probe" not in a  # the loss check decides, the probe is a record
     rows = (tmp_path / "b" / cv.PROBE_FILE).read_text().splitlines()
     assert rows[0] == "step\tloss" and [int(r.split("\t")[0]) for r in rows[1:]] == list(range(7, 19))
+    values = [{"step": int(r.split("\t")[0]), "loss": float(r.split("\t")[1])} for r in rows[1:]]
+    assert b["probe"] == cv.probe_record(values, 18, PROBED.window) and b["probe"]["points"] == [6, 6]
     # the last probe value is the trained objective's loss on the probe, measured again now
     probe = make_probe(ToyData(), PARAMS, 3, PROBED, DistInfo(0, 1, 0), torch.device("cpu"))
     assert sorted(probe.steps) == list(range(7, 19)) and len(probe.batches) == 1
     again = probe_loss(objective, probe, PARAMS)
-    assert float(rows[-1].split("\t")[1]) == again and probe_loss(objective, probe, PARAMS) == again
+    assert values[-1]["loss"] == again and probe_loss(objective, probe, PARAMS) == again
 
 
 def test_resumed_probed_run_matches_the_uninterrupted_one(tmp_path):
@@ -383,8 +364,9 @@ def tiny_day(module_tmp):
 
     root = module_tmp.mktemp("day")
     raw = deep_merge(read_yaml(REPO / "params.yaml"), read_yaml(REPO / "params" / "tiny.yaml"))
-    # window 0.5 of the 4 steps: windows of 2 steps, so the probe is measured after every step
-    raw = deep_merge(raw, {"train_day": {"epochs": 2, "convergence": {"val_every": 1, "window": 0.5}}})
+    # window 0.5 of the 4 steps: windows of 2 steps, so the probe (one batch) is measured after every step
+    raw = deep_merge(raw, {"train_day": {"epochs": 2, "convergence": {"val_every": 1, "window": 0.5,
+                                                                       "probe_batches": 1}}})
     params = root / "params.yaml"
     params.write_text(yaml.safe_dump(raw, sort_keys=False))
     raw_dir, index, out = root / "raw", root / "index", root / "day"
@@ -399,8 +381,8 @@ def tiny_day(module_tmp):
 def test_train_day_states_whether_it_converged(tiny_day, capsys):
     root, params, index, out = tiny_day
     block = _summary(out)["convergence"]
-    assert [c["name"] for c in block["checks"]] == ["probe_plateau", "val_abs_rel_change"]
-    assert [c["name"] for c in block["informational"]] == ["loss_plateau"]
+    assert [c["name"] for c in block["checks"]] == ["loss_plateau", "val_abs_rel_change"]
+    assert block["probe"]["points"] == [2, 2] and block["probe"]["change"] is not None
     probe_rows = (out / cv.PROBE_FILE).read_text().splitlines()
     assert [line.split("\t")[0] for line in probe_rows] == ["step", "1", "2", "3", "4"]
     assert isinstance(block["converged"], bool) and block["converged"] == all(c["passed"] for c in block["checks"])

@@ -361,7 +361,7 @@ class ConvergenceParams:
         confidence: level at which the plateau must be shown beyond the per-step noise (0: the point value
             alone decides).
         probe_batches: fixed training batches whose loss (eval mode, fixed randomness) is measured in the last
-            two windows and decides the plateau instead of the per-step losses; 0: the per-step losses decide.
+            two windows and recorded (train.json `convergence.probe`, probe.tsv); never deciding; 0: no probe.
         probe_points: probe measurements per window, at evenly spaced steps.
     """
     window: Annotated[Float, Field(gt=0, le=0.5)]

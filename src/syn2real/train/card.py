@@ -45,10 +45,7 @@ def convergence_line(record: dict[str, Any]) -> str:
         return "not judged (the stage has no convergence criterion)"
     checks = "; ".join(f"{c['name']} {'passed' if c['passed'] else 'failed'}"
                        + (f" ({c['note']})" if c.get("note") else "") for c in block["checks"])
-    also = "; ".join(f"{c['name']} {c.get('status') or ('passed' if c['passed'] else 'failed')}"
-                     for c in block.get("informational", []))
-    verdict = f"{'yes' if block['converged'] else 'no'}: {checks}"
-    return verdict + (f" (recorded, not deciding: {also})" if also else "")
+    return f"{'yes' if block['converged'] else 'no'}: {checks}"
 
 
 def render(out_dir: Path, record: dict[str, Any], lr: float) -> str:

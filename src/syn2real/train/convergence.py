@@ -15,14 +15,14 @@ The criterion of each training stage is its `params.yaml` key `convergence`:
   plateau could pass (h < loss_tol; a lower bound that does not rest on the noisy d). `confidence: 0` is the
   plain criterion |d| < loss_tol, which at a true plateau passes or fails by chance wherever h is near the
   tolerance. Fewer than `2 / window` steps leave a window empty: not converged.
-* probe plateau (`probe_batches` > 0, then it decides instead of the loss plateau): a step's loss is one
-  batch's, and batches differ far more than the model does between steps (RA: ~24 % of the loss per step), so
-  the per-step series needs thousands of steps to show a plateau. The probe loss is the objective on the same
-  `probe_batches` fixed training batches, in eval mode with the same randomness every time, measured after
-  `probe_points` evenly spaced steps of each of the two windows: the same comparison of window means with
-  common random numbers, so what differs between two probe values is the model alone. Its half-width uses the
-  successive-difference spread of the probe values (the model's own step-to-step jitter) and Student's t with
-  2 k - 2 degrees of freedom (k points per window). The per-step check is still recorded, as information.
+* probe (`probe_batches` > 0; recorded, never deciding): the objective's loss on `probe_batches` fixed training
+  batches, in eval mode with the same randomness every time, measured after `probe_points` evenly spaced steps
+  of each of the two windows. Two probe values differ by the model alone, not by which batches they saw, so
+  the probe shows how much the model itself wanders from step to step: `probe_record` gives the change of its
+  window means, its spread relative to the mean and its lag-1 autocorrelation. It cannot replace the loss
+  check: measured on this project's runs (reports/experiments/convergence/README.md section 6) the probe
+  wanders by 10-30 % of its mean in slow, autocorrelated swings, and a few autocorrelated points give no
+  trustworthy interval.
 * val metric (train_day): a held-out metric (lower is better, e.g. day AbsRel on the val split) measured every
   `val_every` epochs and at the last one; converged only if its relative improvement between the last two
   measurements is below `val_tol`. Without a val split the check is recorded as not run and does not block.
@@ -37,12 +37,10 @@ import math
 import statistics
 from typing import Any, Callable, Sequence
 
-from syn2real.report.seed_interval import student_t_quantile
-
 # Floating-point slack of the window arithmetic (0.29 * 100 = 28.999999999999996 must give 29 steps).
 _EPS = 1e-9
 LOSSES_FILE = "losses.tsv"  # the per-step total losses the loss check judged, in the weights folder
-PROBE_FILE = "probe.tsv"  # the probe losses the probe check judged (step, loss), in the weights folder
+PROBE_FILE = "probe.tsv"  # the probe losses (step, loss) where a probe ran, in the weights folder
 # What the loss plateau check could show: a plateau (passed), a change beyond the tolerance, or neither.
 PLATEAU, CHANGING, UNRESOLVED = "plateau", "changing", "unresolved"
 
@@ -215,46 +213,43 @@ def probe_steps(n: int, window: float, points: int) -> list[int]:
                    for j in range(1, points + 1)})
 
 
-def probe_quantile(confidence: float, points: int) -> float:
-    """Student's t quantile of `confidence` with 2 k - 2 degrees of freedom (0 for confidence 0)."""
-    if confidence <= 0:
-        return 0.0
-    return student_t_quantile(0.5 + confidence / 2, max(2 * points - 2, 1))
+def lag1_autocorrelation(values: Sequence[float]) -> float | None:
+    """sum (x_i - m)(x_{i+1} - m) / sum (x_i - m)^2 (None for fewer than 3 values or a constant series)."""
+    if len(values) < 3:
+        return None
+    m = sum(values) / len(values)
+    dev = [v - m for v in values]
+    denom = sum(d * d for d in dev)
+    return None if denom == 0 else sum(a * b for a, b in zip(dev[:-1], dev[1:])) / denom
 
 
-def probe_plateau(probe: Sequence[dict[str, float]], n: int, window: float, tol: float,
-                  confidence: float) -> Check:
-    """The probe check: mean probe loss of the last window vs the window before it (see the module docstring).
+def probe_record(probe: Sequence[dict[str, float]], n: int, window: float) -> dict[str, Any]:
+    """What the probe measured in the last two windows of an n-step run (train.json ``convergence.probe``).
 
     Args:
         probe: rows ``{"step", "loss"}`` (1-based step after which it was measured), in step order.
-        n: the run's number of steps (the windows are those of `loss_plateau` on n steps).
-        window, tol, confidence: as for `loss_plateau`.
+        n, window: the run's steps and the criterion's window (the windows of `loss_plateau`).
 
     Returns:
-        a `Check` named ``probe_plateau``: `value` |d|, `half_width` h, `status`; passed iff `PLATEAU`.
+        ``change`` (d of the window means, as `loss_plateau`'s value), ``spread`` (sample standard deviation of
+        the probe values over both windows relative to their mean: how much the model wanders),
+        ``lag1_autocorrelation`` (near 1: slow swings, the points far from independent), ``points`` (per
+        window) and ``note``; the numbers are None where a window has no finite probe value.
     """
-    w, label = window_steps(n, window), "probe loss plateau"
+    w = window_steps(n, window)
     prev = [r["loss"] for r in probe if n - 2 * w < r["step"] <= n - w]
     last = [r["loss"] for r in probe if n - w < r["step"] <= n]
-    if w < 1 or not prev or not last:
-        return Check("probe_plateau", None, tol, False, f"no probe loss in one of the two windows of the {n} "
-                     f"steps (measured after {len(prev)} / {len(last)} steps; train longer or raise window)", label)
-    if not all(math.isfinite(v) for v in prev + last):
-        return Check("probe_plateau", None, tol, False, "a probe loss is not finite", label)
-    k = min(len(prev), len(last))
-    change, half, prev_mean, last_mean = _compare_windows(prev, last, probe_quantile(confidence, k))
-    note = (f"mean probe loss {last_mean:.6g} after {len(last)} steps in {n - w + 1}-{n} vs {prev_mean:.6g} "
-            f"after {len(prev)} steps in {n - 2 * w + 1}-{n - w}")
-    if change is None:
-        return Check("probe_plateau", None, tol, False, note, label)
-    status = plateau_status(change, half, tol)
-    if confidence > 0:
-        note += f"; change +/- {half:.3g} at {confidence:g} confidence (t, {max(2 * k - 2, 1)} df)"
-    if status == UNRESOLVED and abs(change) != tol:
-        note += (f"; too short to tell: about {steps_to_decide(k, change, half, tol)} probe points per window "
-                 f"would decide it at this spread (a window has {w} steps)")
-    return Check("probe_plateau", change, tol, status == PLATEAU, note, label, half_width=half, status=status)
+    out: dict[str, Any] = {"change": None, "spread": None, "lag1_autocorrelation": None,
+                           "points": [len(prev), len(last)]}
+    if w < 1 or not prev or not last or not all(math.isfinite(v) for v in prev + last):
+        return {**out, "note": f"no finite probe loss in one of the two windows of the {n} steps"}
+    both = prev + last
+    mean, prev_mean, last_mean = sum(both) / len(both), sum(prev) / len(prev), sum(last) / len(last)
+    out.update(change=relative_change(prev_mean, last_mean), lag1_autocorrelation=lag1_autocorrelation(both),
+               spread=statistics.stdev(both) / abs(mean) if len(both) > 1 and mean else None)
+    out["note"] = (f"mean probe loss {last_mean:.6g} after {len(last)} steps in {n - w + 1}-{n} vs {prev_mean:.6g} "
+                   f"after {len(prev)} steps in {n - 2 * w + 1}-{n - w}; recorded, not deciding")
+    return out
 
 
 def validation_epochs(epochs: int, every: int) -> list[int]:
@@ -292,39 +287,26 @@ def not_checked(validation: Validation) -> Check:
 
 
 def judge(losses: Sequence[float], criterion: Any, validation: Validation | None,
-          val_curve: Sequence[dict[str, float]], probe: Sequence[dict[str, float]] = ()) -> list[Check]:
-    """The checks that decide a run: the probe plateau (`probe_batches` > 0) or else the loss plateau, then the
-    val check when the stage has a validation.
+          val_curve: Sequence[dict[str, float]]) -> list[Check]:
+    """All checks of one run: the loss plateau, then the val check when the stage has a validation.
 
     Args:
-        criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`, `probe_batches`).
-        probe: the probe rows (see `probe_plateau`).
+        criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`).
     """
-    if getattr(criterion, "probe_batches", 0):
-        first = probe_plateau(probe, len(losses), criterion.window, criterion.loss_tol, criterion.confidence)
-    else:
-        first = loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)
-    checks = [first]
+    checks = [loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)]
     if validation is not None:
         checks.append(not_checked(validation) if validation.measure is None else
                       val_improvement(val_curve, validation.metric, validation.tol, validation.label))
     return checks
 
 
-def informational(losses: Sequence[float], criterion: Any) -> list[Check]:
-    """Checks recorded but not deciding: the per-step loss plateau where the probe decides."""
-    if not getattr(criterion, "probe_batches", 0):
-        return []
-    return [loss_plateau(losses, criterion.window, criterion.loss_tol, criterion.confidence)]
-
-
 def summary(checks: Sequence[Check], val_curve: Sequence[dict[str, float]] | None,
-            also: Sequence[Check] = ()) -> dict[str, Any]:
-    """The ``convergence`` block of train.json: verdict, checks, the checks recorded but not deciding (`also`,
-    under ``informational``), and the val curve where there is one."""
+            probe: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The ``convergence`` block of train.json: verdict, checks, the val curve where there is one, and the
+    probe record (`probe_record`) where a probe ran."""
     out: dict[str, Any] = {"converged": all(c.passed for c in checks), "checks": [c.as_json() for c in checks]}
-    if also:
-        out["informational"] = [c.as_json() for c in also]
+    if probe is not None:
+        out["probe"] = probe
     if val_curve is not None:
         out["val_curve"] = [dict(r) for r in val_curve]
     return out

@@ -527,7 +527,7 @@ def _judge(run: _Run, criterion: Any, validation: Validation | None) -> list[con
     """The convergence checks of a finished run (None without a criterion)."""
     if criterion is None:
         return None
-    return convergence.judge(run.losses, criterion, validation, run.val, run.probe)
+    return convergence.judge(run.losses, criterion, validation, run.val)
 
 
 def _convergence_fields(checks: list[convergence.Check] | None, validation: Validation | None,
@@ -536,8 +536,8 @@ def _convergence_fields(checks: list[convergence.Check] | None, validation: Vali
     if checks is None:
         return {}
     measured = validation is not None and validation.measure is not None
-    return {"convergence": convergence.summary(checks, run.val if measured else None,
-                                               convergence.informational(run.losses, criterion))}
+    probe = convergence.probe_record(run.probe, len(run.losses), criterion.window) if run.probe_set else None
+    return {"convergence": convergence.summary(checks, run.val if measured else None, probe)}
 
 
 def _export(objective: Any, run: _Run, result: FitResult, out_dir: Path, params: TrainParams,

@@ -90,7 +90,7 @@ def state_dir(args: argparse.Namespace) -> Path:
 def file_digest(*paths: Path) -> str:
     """Content hash of input files (index tables, weights) so changed inputs restart training. Snakemake's
     marker in folder outputs is left out, so both runners record the same digest."""
-    return tree_digest(*paths, skip=frozenset({"curves.tsv", "losses.tsv", "train.json", "CARD.md",
+    return tree_digest(*paths, skip=frozenset({"curves.tsv", "losses.tsv", "probe.tsv", "train.json", "CARD.md",
                                                     ".snakemake_timestamp"}))[:16]
 
 
