@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Section 6: the probe check on longer runs. Trains one SA or RA variant of seed 1 for EPOCHS epochs (nothing is
-# evaluated) and prints the deciding check (probe_plateau) and the per-step one it replaced.
+# Section 6: the probe on longer runs. Trains one SA or RA variant of seed 1 for EPOCHS epochs with the probe on
+# (PROBE fixed batches, default 2; nothing is evaluated) and prints the loss check and the probe record.
 #   RUN=<a clone where the seed-1 nuScenes-like chain ran> EXP=<scratch> STAGE=sa VARIANT=sa-ld EPOCHS=12 bash probe.sh
 #   RUN=... EXP=... STAGE=ra VARIANT=ra-full EPOCHS=3 bash probe.sh      # RA from that clone's sa-cv
 set -euo pipefail
@@ -12,7 +12,8 @@ mkdir -p "$EXP"
 params="$EXP/params-$VARIANT.yaml"
 cp params.yaml "$params"
 syn2real params seeds --params "$params" > /dev/null   # no replicates: one seed, train.seed
-syn2real params use --params "$params" --set "train_$STAGE.epochs=$EPOCHS" > /dev/null
+syn2real params use --params "$params" --set "train_$STAGE.epochs=$EPOCHS" \
+    --set "train_$STAGE.convergence.probe_batches=${PROBE:-2}" > /dev/null
 out="$EXP/models/$VARIANT-e$EPOCHS"
 common=(--variant "$VARIANT" --dataset nuscenes --index data/index/nuscenes --day models/nuscenes/day
         --params "$params" --out "$out" --plots "$EXP/$VARIANT-e$EPOCHS.tsv"
@@ -27,6 +28,7 @@ fi
 python - "$out/train.json" <<'PY'
 import json, sys
 block = json.load(open(sys.argv[1]))["convergence"]
-for check in block["checks"][:1] + block.get("informational", []):
-    print(check["name"], check.get("status"), check["value"], check.get("half_width"), "|", check["note"])
+check = block["checks"][0]
+print(check["name"], check.get("status"), check["value"], check.get("half_width"), "|", check["note"])
+print("probe", json.dumps(block.get("probe")))
 PY
