@@ -86,7 +86,7 @@ stages:
              "models/${item.dataset}/day", src/syn2real/models, src/syn2real/losses, src/syn2real/train,
              src/syn2real/data, src/syn2real/geometry.py, src/syn2real/stages/train_sa.py]
       params: [model, train, data, train_sa.epochs, train_sa.mix, train_sa.cv_edge_mask, train_sa.static_camera_p,
-               train_sa.zero_pose_p, train_sa.convergence, "train_sa.variants.${item.variant}"]
+               train_sa.zero_pose_p, train_sa.convergence, train_sa.schedule, "train_sa.variants.${item.variant}"]
       outs: ["models/${item.dataset}/${item.variant}${item.tag}",
              "reports/plots/${item.dataset}/${item.variant}${item.tag}.tsv": {cache: false}]
 
@@ -115,7 +115,8 @@ stages:
              src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py, src/syn2real/stages/train_ra.py]
       params: [model, train, data, train_ra.epochs, train_ra.init_from, train_ra.denominator, train_ra.cd_weight,
                train_ra.cv_weight, train_ra.pose_weight, train_ra.static_camera_p, train_ra.zero_pose_p,
-               train_ra.batch_norm, train_ra.convergence, "train_ra.variants.${item.variant}", train_sa.cv_edge_mask]
+               train_ra.batch_norm, train_ra.convergence, train_ra.schedule, "train_ra.variants.${item.variant}",
+               train_sa.cv_edge_mask]
       outs: ["models/${item.dataset}/${item.variant}${item.tag}",
              "reports/plots/${item.dataset}/${item.variant}${item.tag}.tsv": {cache: false}]
 

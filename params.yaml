@@ -411,6 +411,10 @@ prior:
 # paper's L_syn (Sec. 3.2) with alpha_1..3 = w_d, w_cv, w_T (supplementary Sec. 1: all 1.0, the sa-cv row).
 train_sa:
   epochs: 3                    # passes over the daytime training samples (each with its mix draw)
+  # Per-step lr multipliers on top of StepLR (src/syn2real/train/schedule.py): a linear warm-up over the first
+  # warmup_steps, and over the last decay_share of the steps a linear fall to decay_to x lr. Defaults: none (the
+  # runs behind the committed tables); at the constant lr the models wander (convergence README section 6).
+  schedule: {warmup_steps: 0, decay_share: 0.0, decay_to: 1.0}
   mix: {day: 0.5, night: 0.25, rain: 0.25}   # sampling shares of day / synthetic night / synthetic rain
   cv_edge_mask: fixed          # fixed | official (the authors' public code swaps H and W in its high-level edge mask)
   static_camera_p: 0.25        # student-only Manydepth static-camera augmentation (authors' SA/RA: 0.25)
@@ -430,6 +434,9 @@ train_sa:
 # Sec. 3.3; the alphas: supplementary material, Sec. 1 "Implementation Details": 1.0, 0.01, 1.0, 1.0).
 train_ra:
   epochs: 1                    # passes over the real training samples of all conditions
+  # Per-step lr multipliers as train_sa.schedule. RA's first Adam step from the SA model, with fresh moments,
+  # raises its loss 15-fold (convergence README section 6): warmup_steps softens it.
+  schedule: {warmup_steps: 0, decay_share: 0.0, decay_to: 1.0}
   init_from: sa-cv             # SA variant that initialises the student and serves as frozen Phi_syn
   beta: 1.0                    # C = exp(-beta |D_syn - D_day| / D_syn)
   epsilon: 1.0                 # W = C + epsilon

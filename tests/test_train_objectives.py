@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from syn2real.config import (ConvergenceParams, DayConvergenceParams, ModelParams, PriorParams, RAVariant, SAVariant,
-                             TrainDayParams, TrainRAParams)
+                             ScheduleParams, TrainDayParams, TrainRAParams)
 from syn2real.models import build_model
 from syn2real.train.objectives.day import DayObjective
 from syn2real.train.objectives.ra import RAObjective
@@ -21,7 +21,8 @@ DAY = TrainDayParams(consistency=True, warp_pose="predicted", pose_gt_weight=1.0
                      convergence=DayConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95, probe_batches=0,
                                                       probe_points=8, val_tol=0.02,
                                                       val_every=1))
-RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", batch_norm="train", epochs=1, beta=1.0, epsilon=1.0,
+RA = TrainRAParams(init_from="sa-cv", denominator="paper", kl_direction="paper", batch_norm="train", epochs=1,
+                   schedule=ScheduleParams(warmup_steps=0, decay_share=0.0, decay_to=1.0), beta=1.0, epsilon=1.0,
                    cd_weight=1.0, kl_weight=0.01, cv_weight=1.0, pose_weight=1.0, gan_weight=0.01,
                    static_camera_p=0.25, zero_pose_p=0.25, variants={},
                    convergence=ConvergenceParams(window=0.1, loss_tol=0.02, confidence=0.95, probe_batches=0,

@@ -417,9 +417,24 @@ class SAVariant:
 
 
 @section
+class ScheduleParams:
+    """Per-step lr multipliers of an SA or RA run on top of StepLR (`syn2real.train.schedule`).
+
+    Attributes:
+        warmup_steps: the lr rises linearly over the first steps (step t at (t + 1) / warmup_steps); 0: none.
+        decay_share: share of the last steps over which the lr falls linearly to `decay_to` times; 0: none.
+        decay_to: the factor at the last step.
+    """
+    warmup_steps: NonNegInt
+    decay_share: Share
+    decay_to: Share
+
+
+@section
 class TrainSAParams:
     cv_edge_mask: Literal["fixed", "official"]
     epochs: Count
+    schedule: ScheduleParams
     static_camera_p: Share
     zero_pose_p: Share
     mix: dict[Literal["day", "night", "rain"], Share]
@@ -441,6 +456,7 @@ class TrainRAParams:
     kl_direction: Literal["paper", "code"]
     batch_norm: Literal["train", "frozen"]
     epochs: Count
+    schedule: ScheduleParams
     beta: NonNegative
     epsilon: NonNegative
     cd_weight: NonNegative

@@ -37,6 +37,6 @@ def main(argv: list[str]) -> int:
     fit(objective, dataset, params["train"], epochs=p.epochs, lr=params["train"].lr, out_dir=args.out,
         state_dir=setup.state_dir(args), config=config, progress=not args.no_progress,
         summary={"stage": "train_sa", "variant": args.variant, "samples": len(dataset)},
-        criterion=p.convergence)
+        criterion=p.convergence, lr_schedule=p.schedule)
     setup.publish_curves(args)
     return 0

@@ -40,7 +40,7 @@ from syn2real.errors import DataError, NonFiniteLossError, UserError
 from syn2real.io import atomic_path, write_json, write_text
 from syn2real.precision import DTYPES, autocast
 from syn2real.precision import resolve as resolve_precision
-from syn2real.train import card, checkpoint, convergence, distributed, guard
+from syn2real.train import card, checkpoint, convergence, distributed, guard, schedule
 from syn2real.train.convergence import Validation
 from syn2real.train.distributed import DistInfo
 
@@ -196,6 +196,9 @@ class _Run:
     val: list[dict[str, float]] = dataclasses.field(default_factory=list)  # val curve rows (main rank)
     probe: list[dict[str, float]] = dataclasses.field(default_factory=list)  # probe loss rows {step, loss}
     probe_set: "Probe | None" = None  # the fixed batches and the steps to measure them after (not saved)
+    schedule: Any = None  # per-step lr multipliers (`train/schedule.py`; None: none)
+    total_steps: int = 0  # steps of the whole run (the schedule's decay counts back from it)
+    lr_factor: float = 1.0  # the multiplier of the last step taken (the curves log the lr it used)
 
     def state(self) -> dict[str, Any]:
         return {"key": self.key, "epoch": self.epoch, "step_in_epoch": self.step_in_epoch,
@@ -234,6 +237,25 @@ def _rng_preserved() -> Iterator[None]:
         checkpoint.set_rng_state(rng)
 
 
+def total_steps(dataset: Dataset, params: TrainParams, info: DistInfo, epochs: int) -> int:
+    """Optimizer steps of a whole run (every epoch has the same number: drop_last)."""
+    per_rank = distributed.check_batch(params.batch_size, info)
+    return ResumableBatchSampler(dataset, info, params.seed, per_rank, 0).steps() * epochs
+
+
+@contextlib.contextmanager
+def _scaled_lr(optimizer: torch.optim.Optimizer, factor: float) -> Iterator[None]:
+    """Every group's lr times `factor` for one step, then as before (so StepLR keeps its own values)."""
+    base = [group["lr"] for group in optimizer.param_groups]
+    for group in optimizer.param_groups:
+        group["lr"] = group["lr"] * factor
+    try:
+        yield
+    finally:
+        for group, lr in zip(optimizer.param_groups, base):
+            group["lr"] = lr
+
+
 def make_probe(dataset: Dataset, params: TrainParams, epochs: int, criterion: Any, info: DistInfo,
                device: torch.device) -> Probe | None:
     """The probe of a run, or None where `criterion.probe_batches` is 0 (or there is no criterion).
@@ -245,8 +267,7 @@ def make_probe(dataset: Dataset, params: TrainParams, epochs: int, criterion: An
     count = getattr(criterion, "probe_batches", 0) * params.batch_size
     if not count or not len(dataset):  # type: ignore[arg-type]
         return None
-    per_rank = distributed.check_batch(params.batch_size, info)
-    steps = ResumableBatchSampler(dataset, info, params.seed, per_rank, 0).steps() * epochs
+    steps = total_steps(dataset, params, info, epochs)
     with _rng_preserved():
         order = torch.randperm(len(dataset), generator=torch.Generator().manual_seed(
             derived_seed(params.seed, PROBE_EPOCH)))[:count].tolist()
@@ -288,7 +309,9 @@ def _train_step(run: _Run, batch: Any, params: TrainParams, info: DistInfo, stat
             f"Lower the learning rate, try `train.precision: fp32`, or check the inputs of that term.")
     run.scaler.scale(terms["loss"]).backward()
     distributed.all_reduce_gradients(run.objective.trainable_parameters(), info)
-    run.scaler.step(run.optimizer)
+    run.lr_factor = schedule.lr_factor(run.global_step, run.total_steps, run.schedule) if run.schedule else 1.0
+    with _scaled_lr(run.optimizer, run.lr_factor):
+        run.scaler.step(run.optimizer)
     run.scaler.update()
     if hasattr(run.objective, "after_step"):
         run.objective.after_step()
@@ -307,7 +330,7 @@ def _log(run: _Run, terms: dict[str, torch.Tensor], params: TrainParams, info: D
     values = torch.tensor(flat, dtype=torch.float64)
     values = distributed.all_reduce_mean(values.to(run.objective.device), info).cpu()
     means = values[:len(names)]
-    row = {"step": run.global_step, "epoch": run.epoch + 1, "lr": run.optimizer.param_groups[0]["lr"]}
+    row = {"step": run.global_step, "epoch": run.epoch + 1, "lr": run.optimizer.param_groups[0]["lr"] * run.lr_factor}
     row.update({n: float(m) for n, m in zip(names, means)})
     run.curves.append(row)
     run.last = {n: float(m) for n, m in zip(names, means)}
@@ -420,7 +443,7 @@ def fit(objective: Any, dataset: Dataset, params: TrainParams, **kwargs: Any) ->
 def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, lr: float,
          out_dir: str | Path, state_dir: str | Path, config: Any = None, progress: bool = True,
          summary: dict[str, Any] | None = None, criterion: Any = None,
-         validation: Validation | None = None) -> FitResult:
+         validation: Validation | None = None, lr_schedule: Any = None) -> FitResult:
     """Train `objective` on `dataset` and write the weights folder `out_dir` atomically.
 
     Args:
@@ -436,6 +459,8 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
         criterion: the stage's `convergence` params (`window`, `loss_tol`, `confidence`); None writes no `convergence`
             block. See `train/convergence.py`.
         validation: a held-out metric measured after the epochs it names (the day model's val AbsRel).
+        lr_schedule: per-step lr multipliers (`warmup_steps`, `decay_share`, `decay_to`; `train/schedule.py`);
+            None: StepLR alone. Key it through `config`: it changes the steps.
     """
     info = distributed.current()
     # `auto` becomes what this device runs natively, so train.json and the resume key name the real one.
@@ -444,6 +469,7 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
     probe_key = [getattr(criterion, k, None) for k in ("window", "probe_batches", "probe_points")]
     run = _start(objective, params, epochs, lr, {"config": config, "probe": probe_key}, state_dir, info)
     run.probe_set = make_probe(dataset, params, epochs, criterion, info, objective.device)
+    run.schedule, run.total_steps = lr_schedule, total_steps(dataset, params, info, epochs)
     resumed, t0 = run.global_step, time.perf_counter()
     seen = _run_epochs(run, dataset, params, epochs, Path(state_dir), validation, info, progress)
     wall = time.perf_counter() - t0
