@@ -15,7 +15,6 @@ import torch
 
 from syn2real.config import ConvergenceParams, ParamsError, deep_merge, read_yaml, validate_all
 from syn2real.train import convergence as cv
-from syn2real.train.distributed import DistInfo
 from syn2real.train.loop import TrainingInterrupted, fit, make_probe, probe_loss
 from test_train_loop import PARAMS, ToyData, ToyObjective
 
@@ -334,7 +333,7 @@ def test_probe_is_recorded_and_does_not_change_training(tmp_path):
     values = [{"step": int(r.split("\t")[0]), "loss": float(r.split("\t")[1])} for r in rows[1:]]
     assert b["probe"] == cv.probe_record(values, 18, PROBED.window) and b["probe"]["points"] == [6, 6]
     # the last probe value is the trained objective's loss on the probe, measured again now
-    probe = make_probe(ToyData(), PARAMS, 3, PROBED, DistInfo(0, 1, 0), torch.device("cpu"))
+    probe = make_probe(ToyData(), PARAMS, 18, PROBED, torch.device("cpu"))
     assert sorted(probe.steps) == list(range(7, 19)) and len(probe.batches) == 1
     again = probe_loss(objective, probe, PARAMS)
     assert values[-1]["loss"] == again and probe_loss(objective, probe, PARAMS) == again

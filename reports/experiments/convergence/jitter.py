@@ -29,7 +29,7 @@ from syn2real.train import setup
 from syn2real.train.convergence import lag1_autocorrelation
 from syn2real.train.distributed import DistInfo
 from syn2real.train.loop import (SeededItems, derived_seed, make_optimizer, make_probe, prepare_modules, probe_loss,
-                                 seed_everything, set_deterministic, to_device)
+                                 seed_everything, set_deterministic, to_device, total_steps)
 from syn2real.train.objectives.ra import RAObjective
 
 
@@ -63,7 +63,8 @@ def main() -> None:
     prepare_modules(objective, train)
     optimizer = make_optimizer(objective.trainable_parameters(), args.lr)
     criterion = dataclasses.replace(params["train_ra"].convergence, probe_batches=2)
-    probe = make_probe(dataset, train, 1, criterion, DistInfo(0, 1, 0), torch.device("cpu"))
+    probe = make_probe(dataset, train, total_steps(dataset, train, DistInfo(0, 1, 0), 1), criterion,
+                       torch.device("cpu"))
     order = torch.randperm(len(dataset), generator=torch.Generator().manual_seed(5)).tolist()
     objective.train_mode()
     series = []

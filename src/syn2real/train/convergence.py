@@ -153,19 +153,6 @@ def steps_to_show_plateau(n: int, half_width: float, tol: float) -> int:
     return math.ceil(n * (half_width / tol) ** 2)
 
 
-def _compare_windows(prev: Sequence[float], last: Sequence[float], quantile: float
-                     ) -> tuple[float | None, float, float, float]:
-    """(d, h, mean_prev, mean_last): the relative change of the window means and its half-width.
-
-    h = quantile * s * sqrt(1 / len(prev) + 1 / len(last)) / |mean_prev|, s the successive-difference spread of
-    prev + last (in order); d is None where only mean_prev is 0.
-    """
-    prev_mean, last_mean = sum(prev) / len(prev), sum(last) / len(last)
-    spread = step_spread(list(prev) + list(last)) if len(prev) + len(last) > 1 else 0.0
-    half = quantile * spread * math.sqrt(1 / len(prev) + 1 / len(last)) / abs(prev_mean or 1.0)
-    return relative_change(prev_mean, last_mean), half, prev_mean, last_mean
-
-
 def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence: float) -> Check:
     """The loss check: mean of the last window vs the window before it, judged against the steps' noise.
 
@@ -184,12 +171,14 @@ def loss_plateau(losses: Sequence[float], window: float, tol: float, confidence:
         need = math.ceil(1 / window - _EPS)
         return Check("loss_plateau", None, tol, False, f"only {n} steps: a window of {window:g} of them is "
                      f"empty; two windows need at least {need} steps (train longer or raise window)", label)
-    change, half, prev_mean, last_mean = _compare_windows(losses[n - 2 * w:n - w], losses[n - w:],
-                                                          z_value(confidence))
+    prev, last = losses[n - 2 * w:n - w], losses[n - w:]
+    prev_mean, last_mean = sum(prev) / w, sum(last) / w
     note = (f"mean loss {last_mean:.6g} over steps {n - w + 1}-{n} vs {prev_mean:.6g} over steps "
             f"{n - 2 * w + 1}-{n - w}")
+    change = relative_change(prev_mean, last_mean)
     if change is None:
         return Check("loss_plateau", None, tol, False, note, label)
+    half = z_value(confidence) * step_spread(losses[n - 2 * w:]) * math.sqrt(2 / w) / abs(prev_mean or 1.0)
     status = plateau_status(change, half, tol)
     if confidence > 0:
         note += f"; change +/- {half:.3g} at {confidence:g} confidence (step-to-step spread)"
@@ -246,7 +235,7 @@ def probe_record(probe: Sequence[dict[str, float]], n: int, window: float) -> di
     both = prev + last
     mean, prev_mean, last_mean = sum(both) / len(both), sum(prev) / len(prev), sum(last) / len(last)
     out.update(change=relative_change(prev_mean, last_mean), lag1_autocorrelation=lag1_autocorrelation(both),
-               spread=statistics.stdev(both) / abs(mean) if len(both) > 1 and mean else None)
+               spread=statistics.stdev(both) / abs(mean) if mean else None)
     out["note"] = (f"mean probe loss {last_mean:.6g} after {len(last)} steps in {n - w + 1}-{n} vs {prev_mean:.6g} "
                    f"after {len(prev)} steps in {n - 2 * w + 1}-{n - w}; recorded, not deciding")
     return out

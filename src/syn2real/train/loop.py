@@ -256,9 +256,9 @@ def _scaled_lr(optimizer: torch.optim.Optimizer, factor: float) -> Iterator[None
             group["lr"] = lr
 
 
-def make_probe(dataset: Dataset, params: TrainParams, epochs: int, criterion: Any, info: DistInfo,
+def make_probe(dataset: Dataset, params: TrainParams, steps: int, criterion: Any,
                device: torch.device) -> Probe | None:
-    """The probe of a run, or None where `criterion.probe_batches` is 0 (or there is no criterion).
+    """The probe of a `steps`-step run, or None where `criterion.probe_batches` is 0 (or there is no criterion).
 
     The samples are a seeded draw of `probe_batches * batch_size` training indices, augmented from
     (seed, PROBE_EPOCH, index); every rank builds the same global batches, so the probe loss does not depend
@@ -267,7 +267,6 @@ def make_probe(dataset: Dataset, params: TrainParams, epochs: int, criterion: An
     count = getattr(criterion, "probe_batches", 0) * params.batch_size
     if not count or not len(dataset):  # type: ignore[arg-type]
         return None
-    steps = total_steps(dataset, params, info, epochs)
     with _rng_preserved():
         order = torch.randperm(len(dataset), generator=torch.Generator().manual_seed(
             derived_seed(params.seed, PROBE_EPOCH)))[:count].tolist()
@@ -468,8 +467,8 @@ def _fit(objective: Any, dataset: Dataset, params: TrainParams, *, epochs: int, 
     # The probe's schedule is part of what the resume state records, so it keys the state too.
     probe_key = [getattr(criterion, k, None) for k in ("window", "probe_batches", "probe_points")]
     run = _start(objective, params, epochs, lr, {"config": config, "probe": probe_key}, state_dir, info)
-    run.probe_set = make_probe(dataset, params, epochs, criterion, info, objective.device)
     run.schedule, run.total_steps = lr_schedule, total_steps(dataset, params, info, epochs)
+    run.probe_set = make_probe(dataset, params, run.total_steps, criterion, objective.device)
     resumed, t0 = run.global_step, time.perf_counter()
     seen = _run_epochs(run, dataset, params, epochs, Path(state_dir), validation, info, progress)
     wall = time.perf_counter() - t0
