@@ -25,7 +25,7 @@ stages:
     foreach: "${dag.datasets}"
     do:
       cmd: syn2real generate --dataset ${item} --out data/raw/${item}
-      deps: [data/checked/params.txt, src/syn2real/world, src/syn2real/stages/generate.py]
+      deps: [data/checked/params.txt, src/syn2real/world, src/syn2real/stages/generate.py, src/syn2real/portable.py]
       params: [world.seed, world.fps, world.oracle_frames, world.physics, "world.presets.${item}", data.source,
                "data.roots.${item}"]
       outs: ["data/raw/${item}"]
@@ -48,7 +48,8 @@ stages:
     foreach: "${dag.train_datasets}"
     do:
       cmd: syn2real pair --dataset ${item} --index data/index/${item} --out data/paired/${item}
-      deps: [data/checked/params.txt, "data/index/${item}", src/syn2real/augment, src/syn2real/stages/pair.py]
+      deps: [data/checked/params.txt, "data/index/${item}", src/syn2real/augment, src/syn2real/stages/pair.py,
+             src/syn2real/portable.py]
       params: [pair, data.height, data.width]
       outs: ["data/paired/${item}"]
 

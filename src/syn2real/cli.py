@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+from syn2real import portable
 from syn2real.errors import UserError
 
 STAGES_DIR = Path(__file__).resolve().parent / "stages"
@@ -62,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     # Must be set before torch is imported. On a dedicated quiet machine export GOMP_SPINCOUNT=300000
     # (libgomp's own default spin, which takes precedence over this) or OMP_WAIT_POLICY=ACTIVE.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    if name in portable.DATA_COMMANDS:  # the same world bytes on every x86-64 CPU (portable.py)
+        portable.use_portable_numpy(os.environ)
     module = importlib.import_module(COMMANDS[name][0])
     start = time.perf_counter()
     try:
