@@ -1,12 +1,12 @@
 """Portable numerics for the stages that write data: the same bytes on every x86-64 CPU.
 
 numpy (1.x) sends its float loops (exp, log, sin, arctan, ...) to AVX-512 kernels where the CPU has them; those
-round in the last bit differently from the AVX2 and baseline ones. A last-bit difference moves a projected lidar
-point into the neighbouring pixel, so the embedded world rendered on an AVX-512 CPU differed from the one an
-AVX2-only CPU renders: in the RobotCar-like preset every sparse depth map (1,040 lidar files, 120 oracle depths, a
-quarter of their valid pixels) and one image pixel. The ground truth of the test split then depended on the
-machine. With numpy's AVX-512 family disabled, an AVX-512 CPU renders and pairs the AVX2 CPU's world byte for
-byte (reports/benchmarks/portable_world.md). The cost is a few seconds of `generate`.
+round in the last bit differently from the AVX2 and baseline ones. Such differences changed which pixels hold a
+lidar point, so the embedded world rendered on an AVX-512 CPU differed from the one an AVX2-only CPU renders: in
+the RobotCar-like preset about 12 % of the points of every sparse depth map (all 1,040 lidar maps, all 120 oracle
+depths) sat elsewhere, and image pixels differed by 1 in both presets. The ground truth of the test split
+then depended on the machine. With numpy's AVX-512 family disabled, an AVX-512 CPU renders and pairs the AVX2
+CPU's world byte for byte (reports/benchmarks/portable_world.md).
 
 Used by `cli.main` for `DATA_COMMANDS`, before numpy is imported; a stage called in-process (tests) renders with
 whatever numpy loaded first.
