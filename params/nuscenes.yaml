@@ -74,5 +74,8 @@ train_sa:
   epochs: 20                   # paper: 20 epochs of synthetic adaptation
 train_ra:
   epochs: 10                   # paper: 10 epochs of real adaptation
+  # The paper's constant lr (its StepLR only): the embedded default's warm-up and decay were chosen on the
+  # embedded world's val for its 92-step RA, not for 10 paper-scale epochs.
+  schedule: {warmup_steps: 0, decay_share: 0.0, decay_to: 1.0}
 evaluate:
   num_workers: 8               # loading 900x1600 GT maps for 6019 val images

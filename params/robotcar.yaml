@@ -50,5 +50,8 @@ train_sa:
   mix: {day: 0.5, night: 0.5, rain: 0.0}   # no rain on RobotCar (md4all: night translation p = 0.5)
 train_ra:
   epochs: 10                   # paper: 10 epochs of real adaptation
+  # The paper's constant lr (its StepLR only): the embedded default's warm-up and decay were chosen on the
+  # embedded world's val for its 92-step RA, not for 10 paper-scale epochs.
+  schedule: {warmup_steps: 0, decay_share: 0.0, decay_to: 1.0}
 evaluate:
   num_workers: 8               # loading 768x1280 GT maps
