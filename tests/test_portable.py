@@ -67,6 +67,15 @@ def test_data_commands_run_with_numpys_avx512_kernels_off(command, portable_kern
         assert state["avx512"] is False
 
 
+def test_a_users_own_numpy_features_are_kept_and_named():
+    probe = ("from syn2real import cli\ntry:\n    cli.main(['pair', '--help'])\nexcept SystemExit:\n    pass\n"
+             "import os\nprint(os.environ['NPY_DISABLE_CPU_FEATURES'])")
+    done = subprocess.run([sys.executable, "-c", probe], env=child_env(NPY_DISABLE_CPU_FEATURES="AVX512_ICL"),
+                          capture_output=True, text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "AVX512_ICL"
+    assert "NPY_DISABLE_CPU_FEATURES='AVX512_ICL' is your own choice" in done.stderr
+
+
 @pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="the digest is of x86-64 numpy kernels")
 def test_generate_renders_the_avx2_world_on_every_x86_cpu(tmp_path):
     params = tmp_path / "params.yaml"

@@ -63,8 +63,10 @@ def main(argv: list[str] | None = None) -> int:
     # Must be set before torch is imported. On a dedicated quiet machine export GOMP_SPINCOUNT=300000
     # (libgomp's own default spin, which takes precedence over this) or OMP_WAIT_POLICY=ACTIVE.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-    if name in portable.DATA_COMMANDS:  # the same world bytes on every x86-64 CPU (portable.py)
-        portable.use_portable_numpy(os.environ)
+    if name in portable.DATA_COMMANDS and not portable.use_portable_numpy(os.environ):
+        print(f"syn2real {name}: note: {portable.NUMPY_ENV}={os.environ.get(portable.NUMPY_ENV)!r} is your own "
+              "choice, so numpy may use kernels that round differently on other CPUs, and these files may not be "
+              "the same bytes as another machine's (syn2real/portable.py).", file=sys.stderr)
     module = importlib.import_module(COMMANDS[name][0])
     start = time.perf_counter()
     try:
