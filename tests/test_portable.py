@@ -18,7 +18,7 @@ from syn2real import portable
 from syn2real.config import deep_merge, read_yaml
 
 REPO = Path(__file__).resolve().parents[1]
-OURS = " ".join(portable.NUMPY_AVX512)
+OURS = portable.PORTABLE_VALUE
 
 # sha256 (16 hex digits) over the relative paths and bytes of the tiny profile's RobotCar-like world
 # (params.yaml + params/tiny.yaml), rendered by `syn2real generate` with numpy's AVX-512 kernels off: the world an
@@ -41,6 +41,14 @@ def child_env(**extra: str) -> dict[str, str]:
     return {**env, **extra}
 
 
+def after_cli_help(command: str, code: str, **env: str) -> subprocess.CompletedProcess:
+    """Run `cli.main([command, '--help'])` in a fresh interpreter, then `code` there."""
+    probe = (f"from syn2real import cli\ntry:\n    cli.main([{command!r}, '--help'])\nexcept SystemExit:\n"
+             f"    pass\n{code}")
+    return subprocess.run([sys.executable, "-c", probe], env=child_env(**env), capture_output=True, text=True,
+                          check=True)
+
+
 def test_sets_the_variable_only_before_numpy_loads_and_never_over_the_users():
     env: dict[str, str] = {}
     assert portable.use_portable_numpy(env, loaded={}) and env == {portable.NUMPY_ENV: OURS}
@@ -54,13 +62,10 @@ def test_sets_the_variable_only_before_numpy_loads_and_never_over_the_users():
 
 @pytest.mark.parametrize("command, portable_kernels", [("generate", True), ("pair", True), ("evaluate", False)])
 def test_data_commands_run_with_numpys_avx512_kernels_off(command, portable_kernels):
-    probe = ("import json, os, sys\nfrom syn2real import cli\n"
-             f"try:\n    cli.main([{command!r}, '--help'])\nexcept SystemExit:\n    pass\n"
-             "import numpy\nfeatures = numpy.core._multiarray_umath.__cpu_features__\n"
-             "print(json.dumps({'env': os.environ.get('NPY_DISABLE_CPU_FEATURES'), "
-             "'avx512': any(features.get(f, False) for f in " + repr(portable.NUMPY_AVX512) + ")}))")
-    out = subprocess.run([sys.executable, "-c", probe], env=child_env(), capture_output=True, text=True,
-                         check=True).stdout
+    code = ("import json, os, numpy\nfeatures = numpy.core._multiarray_umath.__cpu_features__\n"
+            "print(json.dumps({'env': os.environ.get('NPY_DISABLE_CPU_FEATURES'), "
+            "'avx512': any(features.get(f, False) for f in " + repr(portable.NUMPY_AVX512) + ")}))")
+    out = after_cli_help(command, code).stdout
     state = json.loads(out.strip().splitlines()[-1])
     assert (state["env"] == OURS) is portable_kernels
     if portable_kernels:  # off whether disabled or absent; on an AVX-512 CPU only the variable turns them off
@@ -68,10 +73,8 @@ def test_data_commands_run_with_numpys_avx512_kernels_off(command, portable_kern
 
 
 def test_a_users_own_numpy_features_are_kept_and_named():
-    probe = ("from syn2real import cli\ntry:\n    cli.main(['pair', '--help'])\nexcept SystemExit:\n    pass\n"
-             "import os\nprint(os.environ['NPY_DISABLE_CPU_FEATURES'])")
-    done = subprocess.run([sys.executable, "-c", probe], env=child_env(NPY_DISABLE_CPU_FEATURES="AVX512_ICL"),
-                          capture_output=True, text=True, check=True)
+    done = after_cli_help("pair", "import os\nprint(os.environ['NPY_DISABLE_CPU_FEATURES'])",
+                          NPY_DISABLE_CPU_FEATURES="AVX512_ICL")
     assert done.stdout.strip().splitlines()[-1] == "AVX512_ICL"
     assert "NPY_DISABLE_CPU_FEATURES='AVX512_ICL' is your own choice" in done.stderr
 

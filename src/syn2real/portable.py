@@ -21,6 +21,7 @@ DATA_COMMANDS = ("generate", "pair")
 NUMPY_AVX512 = ("AVX512F", "AVX512CD", "AVX512_KNL", "AVX512_KNM", "AVX512_SKX", "AVX512_CLX", "AVX512_CNL",
                 "AVX512_ICL")
 NUMPY_ENV = "NPY_DISABLE_CPU_FEATURES"
+PORTABLE_VALUE = " ".join(NUMPY_AVX512)
 
 
 def use_portable_numpy(environ: MutableMapping[str, str], loaded: Mapping[str, object] = sys.modules) -> bool:
@@ -34,8 +35,8 @@ def use_portable_numpy(environ: MutableMapping[str, str], loaded: Mapping[str, o
         True when the portable kernels will be in force: numpy is not loaded yet and the variable is ours.
     """
     if NUMPY_ENV in environ:  # the user's own choice (also an empty one) wins
-        return environ[NUMPY_ENV] == " ".join(NUMPY_AVX512)
+        return environ[NUMPY_ENV] == PORTABLE_VALUE
     if "numpy" in loaded:
         return False
-    environ[NUMPY_ENV] = " ".join(NUMPY_AVX512)
+    environ[NUMPY_ENV] = PORTABLE_VALUE
     return True
