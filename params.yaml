@@ -435,8 +435,11 @@ train_sa:
 train_ra:
   epochs: 1                    # passes over the real training samples of all conditions
   # Per-step lr multipliers as train_sa.schedule. RA's first Adam step from the SA model, with fresh moments,
-  # raises its loss 15-fold (convergence README section 6): warmup_steps softens it.
-  schedule: {warmup_steps: 0, decay_share: 0.0, decay_to: 1.0}
+  # raises its loss 15-fold (convergence README section 6): warmup_steps softens it. Default chosen on val
+  # (section 7; fixed before its one run): warm-up 10 steps, linear decay over the last half to 0.1 x lr; against
+  # constant-lr twins, seeds 1-4, val day AbsRel -0.0066 [-0.0110, -0.0022], night and rain lower on average with
+  # intervals that include 0. {warmup_steps: 0, decay_share: 0.0, decay_to: 1.0} is the constant lr.
+  schedule: {warmup_steps: 10, decay_share: 0.5, decay_to: 0.1}
   init_from: sa-cv             # SA variant that initialises the student and serves as frozen Phi_syn
   beta: 1.0                    # C = exp(-beta |D_syn - D_day| / D_syn)
   epsilon: 1.0                 # W = C + epsilon

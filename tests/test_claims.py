@@ -197,6 +197,28 @@ def test_unconverged_models_are_flagged_in_claims(tmp_path):
     assert _records(metrics, (None, 2), models)[("night", "abs_rel")]["flag"] == ""
 
 
+def test_a_model_trained_once_is_flagged_and_its_convergence_read_at_its_one_seed(tmp_path):
+    """The day model against a replicated chain: its one training stands at every seed, so the interval has
+    none of its training noise; the flag says so and the summary counts the rows."""
+    metrics, models = tmp_path / "metrics", tmp_path / "models"
+    _tsv(metrics, "sa-ld", np.full(12, 0.3))
+    _train_json(models, "sa-ld", None, {"convergence": {"converged": True}})
+    for seed in (None, 2):
+        _tsv(metrics, "sa-cv", np.full(12, 0.2), seed)
+        _train_json(models, "sa-cv", seed, {"convergence": {"converged": False}})
+    rec = _records(metrics, (None, 2), models)[("night", "abs_rel")]
+    assert rec["trained_once"] == "baseline" and rec["n_seeds"] == 2
+    assert rec["flag"] == ("UNCONVERGED: ours seed 1, 2; baseline trained once: its training noise is not in "
+                           "the interval")
+    assert rec["baseline_convergence"] == "converged"  # read at its one seed, not "unknown" at seed 2
+    frame = claims.claims_frame(metrics, condition_groups, [2], 2000, models, train_seed=1, claims=[L_CV])
+    assert "2 AbsRel row(s) judge a model trained once" in claims.summary(frame)
+    _tsv(metrics, "sa-ld", np.full(12, 0.3), 2)
+    _train_json(models, "sa-ld", 2, {"convergence": {"converged": True}})
+    rec = _records(metrics, (None, 2), models)[("night", "abs_rel")]
+    assert rec["trained_once"] == "" and rec["flag"] == "UNCONVERGED: ours seed 1, 2"
+
+
 def test_tables_mark_unconverged_rows_with_a_dagger(tmp_path):
     metrics, models = tmp_path / "metrics", tmp_path / "models"
     for run in ("sa-ld", "sa-cv"):

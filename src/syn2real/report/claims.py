@@ -154,6 +154,13 @@ def shared_model_at_every_seed(tables: SeedTables) -> SeedTables:
     return _EverySeed(tables) if list(tables) == [None] else tables
 
 
+def trained_once(tables: SeedTables, other: SeedTables) -> bool:
+    """Whether `tables` is one training (the plain-named run only) judged against a replicated `other`, as the
+    day model is against every chain trained from it: the interval then holds the other run's seed noise and
+    the test scenes', none of this model's own training noise."""
+    return list(tables) == [None] and len(other) > 1
+
+
 def difference_matrix(ours: SeedTables, base: SeedTables, condition: str, metric: str, groups: Groups,
                       what: str, unit: str = "image"
                       ) -> tuple[list[int | None], np.ndarray, np.ndarray, np.ndarray | None] | None:
@@ -343,6 +350,30 @@ def _not_measured() -> dict:
             "n_seeds": 0, "n_images": 0, "n_scenes": 0, "verdict": NOT_RUN, "seeds_needed": ""}
 
 
+def run_flags(a: SeedTables, b: SeedTables, ours: RowSpec, base: RowSpec, models_dir: Path | None,
+              train_seed: int) -> tuple[dict[str, dict[int | None, str]], str, str]:
+    """Both runs' convergence per seed, which side (if any) is trained once, and the row's flag text.
+
+    Args:
+        a, b: ours' and the baseline's per-image tables by seed (`seed_tables`).
+        ours, base: their rows; models_dir, train_seed: as `claim_records`.
+
+    Returns:
+        ``(status, once, flag)``: ``{"ours" | "baseline": {seed: status}}`` (a side trained once at its one
+        seed only), ``"ours"``, ``"baseline"`` or ``""``, and e.g. ``UNCONVERGED: ours seed 1, 2; baseline
+        seed 1; baseline trained once: ...``.
+    """
+    once = {"ours": trained_once(a, b), "baseline": trained_once(b, a)}
+    every_a, every_b = shared_model_at_every_seed(a), shared_model_at_every_seed(b)
+    used = [s for s in (b if once["ours"] else a) if s in every_a and s in every_b] or [None]
+    status = {who: {s: convergence.run_status(models_dir, row.model_ds, row.run, s)
+                    for s in ([None] if once[who] else used)}
+              for who, row in (("ours", ours), ("baseline", base))}
+    single = next((who for who, is_once in once.items() if is_once), "")
+    note = f"{single} trained once: its training noise is not in the interval" if single else ""
+    return status, single, "; ".join(filter(None, (flag_text(status, train_seed), note)))
+
+
 def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: Sequence[int | None],
                   resamples: int = RESAMPLES, models_dir: Path | None = None, train_seed: int = 0,
                   unit: str = "scene", interval: str = "t") -> list[dict]:
@@ -364,9 +395,7 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
     """
     spec, ours, base = resolve(claim)
     a, b = seed_tables(metrics_dir, spec.test, ours, seeds), seed_tables(metrics_dir, spec.test, base, seeds)
-    used = [s for s in a if s in b] or [None]
-    status = {who: {s: convergence.run_status(models_dir, row.model_ds, row.run, s) for s in used}
-              for who, row in (("ours", ours), ("baseline", base))}
+    status, once, flag = run_flags(a, b, ours, base, models_dir, train_seed)
     what = f"{spec.name}: {ours.label} vs {base.label}"
     records = []
     for cond in spec.conditions:
@@ -384,7 +413,7 @@ def claim_records(claim: PaperClaim, metrics_dir: Path, groups: Groups, seeds: S
             rec.update({"seeds": _seed_names(found[0], train_seed) if found else "",
                         "ours_convergence": convergence.combine(status["ours"].values()),
                         "baseline_convergence": convergence.combine(status["baseline"].values()),
-                        "flag": flag_text(status, train_seed) if found else ""})  # not run: nothing to flag
+                        "trained_once": once, "flag": flag if found else ""})  # not run: nothing to flag
             records.append(rec)
     return records
 
@@ -409,7 +438,8 @@ def summary(frame: pd.DataFrame) -> str:
     """The paragraph at the top of claims.md: how many claims hold, fail, are unresolved."""
     primary = frame[frame["metric"] == "abs_rel"]
     unconverged = int(primary["flag"].str.startswith("UNCONVERGED").sum())
-    unknown = int((primary["flag"] == "convergence unknown").sum())
+    unknown = int(primary["flag"].str.startswith("convergence unknown").sum())
+    once = int((primary["trained_once"] != "").sum()) if "trained_once" in primary else 0
     most = int(primary["n_seeds"].max()) if len(primary) else 0
     one = int((primary["n_seeds"] == 1).sum())
     n_claims = len(set(zip(frame["table"], frame["claim"])))
@@ -419,7 +449,10 @@ def summary(frame: pd.DataFrame) -> str:
             f"{unconverged} of the AbsRel rows involve a model that did not converge (flag UNCONVERGED: read them "
             f"as a statement about that training run, not the method) and {unknown} have unknown convergence. "
             f"The intervals use up to {most} seed(s); {one} AbsRel row(s) rest on one seed, where the interval is "
-            "the test-set bootstrap alone (test-image noise, not training noise).")
+            "the test-set bootstrap alone (test-image noise, not training noise). "
+            f"{once} AbsRel row(s) judge a model trained once (the day model, which every chain shares) against "
+            "replicated runs: their interval holds the replicated run's seed noise and the test scenes', not the "
+            "single model's own training noise (flag: trained once).")
 
 
 def _number(value: float, digits: int, pct: bool = False) -> str:
@@ -507,7 +540,9 @@ def how_to_read(resamples: int, unit: str = "scene", interval: str = "t") -> lis
         "*unresolved* when it contains 0, *not run* without both runs' per-image metrics.",
         _seeds_needed_text(interval),
         "- **Flag**: UNCONVERGED names the model and seeds whose train.json has `convergence.converged` false; "
-        "\"convergence unknown\" where train.json or the key is missing.",
+        "\"convergence unknown\" where train.json or the key is missing; \"trained once\" where one side is a "
+        "single training judged at every seed of the other (the day model): another training of it could move "
+        "the row by more than its interval says.",
         "- Table 4 pairs: each step vs the row it builds on, except SA+L_cv vs SA (L_feat and L_cv are "
         "alternatives), plus the overall SA+L_cv+RA+CR+L_KL vs SA.", ""]
 
