@@ -8,10 +8,11 @@
 # `split` read raw frames only through the index, whose meta.json carries the digest of every raw file, so
 # data/index/<ds> stands for data/raw/<ds> as their dependency (a no-op `dvc repro` then hash-checks far fewer
 # files). Each stage is defined once: a seed replicate is one more entry of the dag run tables (seed and tag
-# "-s<seed>", written by `syn2real params seeds`), so adding a seed adds stages and changes none; replicates
-# share the one day model and prior. What only some RA variants read
-# (train_ra keys; the prior section and Dist_day for the KL prior) reaches their trainings through
-# data/checked/train_ra/<ds>-<variant>/ (stage train_ra_params), as DVC cannot template per-variant deps.
+# "-s<seed>", written by `syn2real params seeds`), so adding a seed adds stages and changes none; replicate
+# chains share the one day model and prior (day-model replicates are comparators only). What
+# only some RA variants read (train_ra keys; the prior section and Dist_day for the KL prior) reaches their
+# trainings through data/checked/train_ra/<ds>-<variant>/ (stage train_ra_params), as DVC cannot template
+# per-variant deps.
 
 stages:
   check_params:
@@ -54,17 +55,20 @@ stages:
       outs: ["data/paired/${item}"]
 
   train_day:
-    foreach: "${dag.train_datasets}"
+    # The day model of each trained dataset (tag "", models/<ds>/day: every SA / RA chain starts from it) and its
+    # seed replicates (dag.day_runs, tag -s<seed>: comparators only, the day-model rows' own training noise).
+    foreach: "${dag.day_runs}"
     do:
       cmd: >-
-        syn2real train_day --dataset ${item} --index data/index/${item} --out models/${item}/day
-        --plots reports/plots/${item}/day.tsv
-      deps: [data/checked/params.txt, "data/index/${item}", src/syn2real/models, src/syn2real/losses,
+        syn2real train_day --dataset ${item.dataset} --index data/index/${item.dataset}
+        --out models/${item.dataset}/day${item.tag} --plots reports/plots/${item.dataset}/day${item.tag}.tsv
+        --seed-tag=${item.tag}
+      deps: [data/checked/params.txt, "data/index/${item.dataset}", src/syn2real/models, src/syn2real/losses,
              src/syn2real/train, src/syn2real/data, src/syn2real/geometry.py, src/syn2real/evaluation,
              src/syn2real/stages/train_day.py]
-      params: [model, train, train_day, data, evaluate.min_depth, "evaluate.caps.${item}", evaluate.clamp_max,
-               evaluate.precision, evaluate.batch_size]
-      outs: ["models/${item}/day", "reports/plots/${item}/day.tsv": {cache: false}]
+      params: [model, train, train_day, data, evaluate.min_depth, "evaluate.caps.${item.dataset}",
+               evaluate.clamp_max, evaluate.precision, evaluate.batch_size]
+      outs: ["models/${item.dataset}/day${item.tag}", "reports/plots/${item.dataset}/day${item.tag}.tsv": {cache: false}]
 
   prior:
     foreach: "${dag.train_datasets}"

@@ -66,13 +66,27 @@ dag:
     nuscenes-ra-full-s4: {dataset: nuscenes, variant: ra-full, tag: -s4}
     nuscenes-ra-gan-s4: {dataset: nuscenes, variant: ra-gan, tag: -s4}
     robotcar-ra-full-s4: {dataset: robotcar, variant: ra-full, tag: -s4}
+  # Day-model trainings (stage train_day): <dataset><tag> -> dataset and tag. tag "": the day model of a
+  # dataset of train_datasets (one each), models/<ds>/day, which every SA / RA chain above starts from; tag
+  # "-s<seed>": a replicate, models/<ds>/day-s<seed>, a comparator only, whose evaluations give the day-model
+  # rows of the tables and claims.md the day model's own training noise (one training leaves it out of the
+  # interval). Default: seeds 2-4 of the nuScenes-like day model (the "vs the day model" claims of Tables 1 and
+  # 3; ~15 min each on a 2-core CPU); the RobotCar-like one (Table 2) is trained once, for the budget:
+  # `syn2real params seeds 2 3 4 --runs robotcar-day <the runs replicated now>` adds it.
+  day_runs:
+    nuscenes: {dataset: nuscenes, tag: ""}
+    robotcar: {dataset: robotcar, tag: ""}
+    nuscenes-s2: {dataset: nuscenes, tag: -s2}
+    nuscenes-s3: {dataset: nuscenes, tag: -s3}
+    nuscenes-s4: {dataset: nuscenes, tag: -s4}
   # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
   # train split's median GT, and the untrained network, so "it learned" is a measured statement) are evaluated
   # on it.
   baselines: {nuscenes: test, robotcar: test}
   # Evaluations: <test>-<models>-<run>-<frames><tag>; frames = single (both inputs the same frame) | multi
-  # (-1, 0) | mono (the mono teacher network); tag: the evaluated run's seed tag ("" for the day model). Every table number is on a test split (scenes disjoint from train and
-  # val; val is for choices only). Test sets: nuscenes, robotcar, drivingstereo (zero-shot).
+  # (-1, 0) | mono (the mono teacher network); tag: the evaluated run's seed tag ("" for the plain-named run).
+  # Every table number is on a test split (scenes disjoint from train and val; val is for choices only). Test
+  # sets: nuscenes, robotcar, drivingstereo (zero-shot).
   evals:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: ""}
     nuscenes-nuscenes-day-single: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single, tag: ""}
@@ -94,6 +108,9 @@ dag:
     drivingstereo-nuscenes-sa-ld-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: ""}
     drivingstereo-nuscenes-sa-cv-single: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: ""}
     drivingstereo-nuscenes-ra-full-single: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: ""}
+    nuscenes-nuscenes-day-mono-s2: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: -s2}
+    nuscenes-nuscenes-day-single-s2: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single, tag: -s2}
+    nuscenes-nuscenes-day-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: day, frames: multi, tag: -s2}
     nuscenes-nuscenes-sa-ld-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: -s2}
     nuscenes-nuscenes-sa-feat-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: -s2}
     nuscenes-nuscenes-sa-cv-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: -s2}
@@ -105,9 +122,13 @@ dag:
     robotcar-robotcar-sa-ld-single-s2: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s2}
     robotcar-robotcar-sa-cv-single-s2: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s2}
     robotcar-robotcar-ra-full-single-s2: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s2}
+    drivingstereo-nuscenes-day-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single, tag: -s2}
     drivingstereo-nuscenes-sa-ld-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s2}
     drivingstereo-nuscenes-sa-cv-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s2}
     drivingstereo-nuscenes-ra-full-single-s2: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s2}
+    nuscenes-nuscenes-day-mono-s3: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: -s3}
+    nuscenes-nuscenes-day-single-s3: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single, tag: -s3}
+    nuscenes-nuscenes-day-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: day, frames: multi, tag: -s3}
     nuscenes-nuscenes-sa-ld-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: -s3}
     nuscenes-nuscenes-sa-feat-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: -s3}
     nuscenes-nuscenes-sa-cv-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: -s3}
@@ -119,9 +140,13 @@ dag:
     robotcar-robotcar-sa-ld-single-s3: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s3}
     robotcar-robotcar-sa-cv-single-s3: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s3}
     robotcar-robotcar-ra-full-single-s3: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s3}
+    drivingstereo-nuscenes-day-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single, tag: -s3}
     drivingstereo-nuscenes-sa-ld-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s3}
     drivingstereo-nuscenes-sa-cv-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s3}
     drivingstereo-nuscenes-ra-full-single-s3: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s3}
+    nuscenes-nuscenes-day-mono-s4: {test: nuscenes, split: test, models: nuscenes, run: day, frames: mono, tag: -s4}
+    nuscenes-nuscenes-day-single-s4: {test: nuscenes, split: test, models: nuscenes, run: day, frames: single, tag: -s4}
+    nuscenes-nuscenes-day-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: day, frames: multi, tag: -s4}
     nuscenes-nuscenes-sa-ld-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: sa-ld, frames: multi, tag: -s4}
     nuscenes-nuscenes-sa-feat-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: sa-feat, frames: multi, tag: -s4}
     nuscenes-nuscenes-sa-cv-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: sa-cv, frames: multi, tag: -s4}
@@ -133,6 +158,7 @@ dag:
     robotcar-robotcar-sa-ld-single-s4: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s4}
     robotcar-robotcar-sa-cv-single-s4: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s4}
     robotcar-robotcar-ra-full-single-s4: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s4}
+    drivingstereo-nuscenes-day-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: day, frames: single, tag: -s4}
     drivingstereo-nuscenes-sa-ld-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: sa-ld, frames: single, tag: -s4}
     drivingstereo-nuscenes-sa-cv-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: sa-cv, frames: single, tag: -s4}
     drivingstereo-nuscenes-ra-full-single-s4: {test: drivingstereo, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s4}

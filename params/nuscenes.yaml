@@ -1,5 +1,5 @@
 # Paper-scale nuScenes profile (CVPR 2025 paper, Sec. 4.1; md4all data protocol). Override file, merged over
-# params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+# params.yaml key by key; the dag run tables (sa_runs, ra_runs, day_runs, evals) are replaced whole.
 # No seed replicates at paper scale (each doubles the adaptation's GPU time); after `params use`, add them
 # with `syn2real params seeds 2 --runs <plain run names>`.
 #   syn2real params use params/nuscenes.yaml --set data.roots.nuscenes=/data/nuscenes \
@@ -9,6 +9,7 @@ dag:
   train_datasets: [nuscenes]                  # only nuScenes is trained in this profile
   datasets: [nuscenes, drivingstereo]         # nuScenes (train + val) and DrivingStereo (zero-shot test)
   baselines: {nuscenes: val}                  # constant and untrained reference predictors on nuScenes val
+  day_runs: {nuscenes: {dataset: nuscenes, tag: ""}}   # the day model only; no replicates
   sa_runs:                                    # the paper's nuScenes SA variants (Table 4 ablation)
     nuscenes-sa-ld: {dataset: nuscenes, variant: sa-ld, tag: ""}
     nuscenes-sa-feat: {dataset: nuscenes, variant: sa-feat, tag: ""}

@@ -1,5 +1,5 @@
 # Paper-scale Oxford RobotCar profile (CVPR 2025 paper, Sec. 4.1; md4all precomputed layout). Override file,
-# merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals) are replaced whole.
+# merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, day_runs, evals) are replaced whole.
 # No seed replicates at paper scale (each doubles the adaptation's GPU time); after `params use`, add them
 # with `syn2real params seeds 2 --runs <plain run names>`.
 #   syn2real params use params/robotcar.yaml --set data.roots.robotcar=/data/robotcar
@@ -8,6 +8,7 @@ dag:
   train_datasets: [robotcar]                  # only RobotCar is trained in this profile
   datasets: [robotcar]                        # day (2014-12-09) and night (2014-12-16) traversals
   baselines: {robotcar: test}                 # constant and untrained reference predictors on the test split
+  day_runs: {robotcar: {dataset: robotcar, tag: ""}}   # the day model only; no replicates
   sa_runs:                                    # the paper's RobotCar SA variants
     robotcar-sa-ld: {dataset: robotcar, variant: sa-ld, tag: ""}
     robotcar-sa-cv: {dataset: robotcar, variant: sa-cv, tag: ""}

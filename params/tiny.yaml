@@ -1,6 +1,6 @@
 # Tiny profile: every stage of the whole DAG in seconds, for tests and smoke runs.
 #   syn2real params use params/tiny.yaml
-# Merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, evals, baselines) are replaced whole.
+# Merged over params.yaml key by key; the dag run tables (sa_runs, ra_runs, day_runs, evals, baselines) are replaced whole.
 dag:
   train_datasets: [nuscenes]
   datasets: [nuscenes, drivingstereo]
@@ -9,6 +9,7 @@ dag:
   ra_runs:
     nuscenes-ra-full: {dataset: nuscenes, variant: ra-full, tag: ""}
   baselines: {nuscenes: val}
+  day_runs: {nuscenes: {dataset: nuscenes, tag: ""}}
   evals:
     nuscenes-nuscenes-day-mono: {test: nuscenes, split: val, models: nuscenes, run: day, frames: mono, tag: ""}
     nuscenes-nuscenes-day-multi: {test: nuscenes, split: val, models: nuscenes, run: day, frames: multi, tag: ""}

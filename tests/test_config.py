@@ -83,15 +83,25 @@ REPLICATE = {"dataset": "nuscenes", "variant": "sa-cv", "tag": "-s7"}
     ("evals", "nuscenes-nuscenes-sa-cv-multi-s7",
      {"test": "nuscenes", "split": "test", "models": "nuscenes", "run": "sa-cv", "frames": "multi", "tag": "-s7"},
      r"run' = 'sa-cv' with tag '-s7' is not a trained run on 'nuscenes'; choose one of \[.*'sa-cv-s2'"),
-    ("evals", "nuscenes-nuscenes-day-multi-s2",
-     {"test": "nuscenes", "split": "test", "models": "nuscenes", "run": "day", "frames": "multi", "tag": "-s2"},
-     "run' = 'day' with tag '-s2' is not a trained run"),
+    ("evals", "nuscenes-nuscenes-day-multi-s7",
+     {"test": "nuscenes", "split": "test", "models": "nuscenes", "run": "day", "frames": "multi", "tag": "-s7"},
+     r"run' = 'day' with tag '-s7' is not a trained run on 'nuscenes'; choose one of \[.*'day-s2'"),
+    ("day_runs", "nuscenes-s8", {"dataset": "nuscenes", "tag": "-s7"}, "must be named 'nuscenes-s7' \\(<dataset><tag>"),
+    ("day_runs", "nuscenes-s1", {"dataset": "nuscenes", "tag": "-s1"},
+     "repeats train.seed = 1: the plain-named run"),
+    ("day_runs", "drivingstereo-s7", {"dataset": "drivingstereo", "tag": "-s7"},
+     "'dag.day_runs.drivingstereo-s7.dataset' = 'drivingstereo' is not in dag.train_datasets"),
+    ("day_runs", "robotcar", None, r"'dag.day_runs' lacks the day model of \['robotcar'\]"),
 ])
 def test_seed_replicate_entries_are_checked(raw, table, name, entry, needle):
     """A replicate entry's key repeats its tag, which is not train.seed's; RA and evaluation replicates
-    need the run they read at the same seed; the day model has no replicate."""
+    need the run they read at the same seed (the day model's: an entry of dag.day_runs, which holds one plain
+    day model per trained dataset)."""
     bad = copy.deepcopy(raw)
-    bad["dag"][table][name] = entry
+    if entry is None:
+        del bad["dag"][table][name]
+    else:
+        bad["dag"][table][name] = entry
     with pytest.raises(ParamsError, match=needle):
         validate_all(bad)
 
@@ -124,10 +134,10 @@ def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tm
     before = path.read_text()
     with pytest.raises(ParamsError, match="repeats train.seed"):
         params_tool.main(["seeds", "1", "--params", str(path)])
-    with pytest.raises(ParamsError, match="not plain runs"):
+    with pytest.raises(ParamsError, match="nor plain runs"):
         params_tool.main(["seeds", "2", "--runs", "nuscenes-ra-xx", "--params", str(path)])
     assert path.read_text() == before  # a refused request changes nothing
-    shipped_runs = [*(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "ra-plain", "ra-cr", "ra-full", "ra-gan")),
+    shipped_runs = ["nuscenes-day", *(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "ra-plain", "ra-cr", "ra-full", "ra-gan")),
                     "robotcar-sa-ld", "robotcar-ra-full"]
     params_tool.main(["seeds", "--params", str(path)])  # entries kept stay in place: from none, the shipped order
     params_tool.main(["seeds", "2", "3", "4", "--runs", *shipped_runs, "--params", str(path)])

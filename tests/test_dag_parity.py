@@ -85,7 +85,8 @@ def test_the_dag_description_is_small_and_each_stage_is_written_once():
 def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(graphs, tmp_path):
     """Two more seeds (`syn2real params seeds`) add the replicate chain as more instances of the same stages
     (same in both runners) and leave every existing stage as it was (only `tables` reads the new metrics), so
-    adding seeds reruns nothing that ran."""
+    adding seeds reruns nothing that ran. A day-model replicate runs the plain day model's command, deps and
+    params at its seed."""
     _, base_dvc, _ = graphs
     root = copy_repo(tmp_path)
     params_tool.main(["seeds", "2", "3", "4", "11", "12", "--params", str(root / "params.yaml")])  # shipped: 2, 3, 4
@@ -94,7 +95,10 @@ def test_seed_replicates_add_the_same_stages_to_both_runners_and_change_none(gra
     added = sorted(set(dvc_stages) - set(base_dvc))
     per_seed = [n.removesuffix("-s2") for n in base_dvc if n.endswith("-s2")]
     assert len(per_seed) >= 6 and sorted(added) == sorted(f"{n}-s{s}" for n in per_seed for s in (11, 12)), added
-    assert {n.split("@")[0] for n in added} == {"train_sa", "train_ra", "evaluate"}  # no stage kind of its own
+    assert {n.split("@")[0] for n in added} == {"train_day", "train_sa", "train_ra", "evaluate"}  # no new kind
+    day12, day = dvc_stages["train_day@nuscenes-s12"], dvc_stages["train_day@nuscenes"]
+    assert day12.cmd == day.cmd.replace("nuscenes/day", "nuscenes/day-s12").replace("--seed-tag=", "--seed-tag=-s12")
+    assert (day12.deps, day12.params) == (day.deps, day.params)
     ra12 = dvc_stages["train_ra@nuscenes-ra-full-s12"]
     assert {"models/nuscenes/sa-cv-s12", "models/nuscenes/day", "data/checked/train_ra/nuscenes-ra-full"} <= ra12.deps
     assert ra12.cmd.endswith("--seed-tag=-s12") and "models/nuscenes/ra-full-s12" in ra12.outs
@@ -109,7 +113,8 @@ def test_each_stage_kind_is_one_dvc_yaml_entry_for_every_seed():
     entries = dag.load_dvc_yaml(REPO)["stages"]
     assert not [k for k in entries if "seed" in k]
     stages = dag.resolve(dag.load_dvc_yaml(REPO), read_yaml(REPO / "params.yaml"))
-    assert {s.kind for s in stages.values() if s.name.endswith("-s2")} == {"train_sa", "train_ra", "evaluate"}
+    assert {s.kind for s in stages.values() if s.name.endswith("-s2")} == {"train_day", "train_sa", "train_ra",
+                                                                            "evaluate"}
 
 
 def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):

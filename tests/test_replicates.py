@@ -18,6 +18,7 @@ def evaluation(run: str, frames: str, tag: str = "") -> dict:
 
 
 DAG = {
+    "day_runs": {"a": {"dataset": "a", "tag": ""}},
     "sa_runs": {"a-sa-ld": entry("a", "sa-ld"), "a-sa-cv": entry("a", "sa-cv"), "a-sa-cv-s9": entry("a", "sa-cv", "-s9")},
     "ra_runs": {"a-ra-full": entry("a", "ra-full")},
     "evals": {"a-a-day-multi": evaluation("day", "multi"), "a-a-ra-full-single": evaluation("ra-full", "single"),
@@ -45,8 +46,18 @@ def test_two_seeds_follow_the_plain_entries_in_order_and_no_seeds_drop_every_rep
 
 def test_the_runs_replicated_now_and_an_unknown_run():
     assert replicated_runs(DAG) == ["a-sa-cv"]
-    with pytest.raises(ValueError, match=r"\['a-sa-cv-s9'\], which are not plain runs.*choose from"):
+    with pytest.raises(ValueError, match=r"\['a-sa-cv-s9'\], which are neither day models.*choose from \['a-day'"):
         with_seeds(DAG, [3], ["a-sa-cv-s9"], init_from="sa-cv")
+
+
+def test_a_day_model_replicate_is_a_day_runs_entry_with_its_evaluations_and_no_chain():
+    out = with_seeds(DAG, [2, 5], ["a-day"], init_from="sa-cv")
+    assert out["day_runs"] == {"a": {"dataset": "a", "tag": ""}, "a-s2": {"dataset": "a", "tag": "-s2"},
+                               "a-s5": {"dataset": "a", "tag": "-s5"}}
+    assert list(out["evals"]) == ["a-a-day-multi", "a-a-ra-full-single", "a-a-day-multi-s2", "a-a-day-multi-s5"]
+    assert [n for t in ("sa_runs", "ra_runs") for n, e in out[t].items() if e["tag"]] == []  # chains: plain only
+    assert replicated_runs({**DAG, **out}) == ["a-day"]
+    assert with_seeds({**DAG, **out}, [], ["a-day"], init_from="sa-cv")["day_runs"] == DAG["day_runs"]
 
 
 def test_the_training_commands_seed_tag_argument():

@@ -129,13 +129,19 @@ class RunSpec:
 
 
 @section
+class DayRunSpec:
+    dataset: Dataset
+    tag: Tag             # "" (the day model every chain starts from) or "-s<seed>" (a comparator replicate)
+
+
+@section
 class EvalSpec:
     test: Dataset
     split: Split
     models: Dataset
     run: Name
     frames: Frames
-    tag: Tag             # the evaluated run's seed tag ("" for the day model, which every seed shares)
+    tag: Tag             # the evaluated run's seed tag ("" for the plain-named run)
 
 
 @section
@@ -144,6 +150,7 @@ class DagParams:
     datasets: NonEmpty[Dataset]
     sa_runs: dict[Name, RunSpec]
     ra_runs: dict[Name, RunSpec]
+    day_runs: dict[Name, DayRunSpec]
     evals: dict[Name, EvalSpec]
     baselines: dict[Dataset, Split]
 
@@ -155,7 +162,7 @@ def tag_seed(tag: str) -> int | None:
 
 def replicate_seeds(dag: DagParams) -> tuple[int, ...]:
     """The seeds of the ``-s<seed>`` replicates in the run tables, ascending."""
-    tags = {r.tag for r in (*dag.sa_runs.values(), *dag.ra_runs.values())}
+    tags = {r.tag for r in (*dag.sa_runs.values(), *dag.ra_runs.values(), *dag.day_runs.values())}
     return tuple(sorted(s for s in map(tag_seed, tags) if s is not None))
 
 
@@ -740,26 +747,30 @@ def parse_dataclass(cls: type, raw: Any, key: str) -> Any:
 # Rules that span keys (run by Params.__post_init__ once every section parsed)
 
 
+def _check_entry(p: Params, key: str, run: RunSpec | DayRunSpec, name: str, canonical: str, form: str) -> None:
+    """A run-table entry trains on a dataset of dag.train_datasets, at a seed other than train.seed (tag ''
+    is that seed's plain-named run), under the name both runners derive its stage and paths from."""
+    if run.dataset not in p.dag.train_datasets:
+        raise ParamsError(f"{key}.dataset' = {run.dataset!r} is not in dag.train_datasets "
+                          f"{list(p.dag.train_datasets)} (it has no day model); add it there or drop the run.")
+    if tag_seed(run.tag) == p.train.seed:
+        raise ParamsError(f"{key}.tag' = {run.tag!r} repeats train.seed = {p.train.seed}: the plain-named "
+                          f"run (tag '') trains with that seed already; choose another replicate seed.")
+    if name != canonical:
+        raise ParamsError(f"{key}' must be named '{canonical}' ({form}): Snakemake derives its stage names and "
+                          f"paths from those, DVC from the name.")
+
+
 def _check_runs(p: Params) -> None:
     """Run tables name defined variants on trained datasets, under the names both runners give their stages;
     a replicate's seed is not train.seed (that is the plain-named run)."""
-    dag = p.dag
     for table, variants in (("sa_runs", p.train_sa.variants), ("ra_runs", p.train_ra.variants)):
-        for name, run in getattr(dag, table).items():
+        for name, run in getattr(p.dag, table).items():
             key = f"params key 'dag.{table}.{name}"
             if run.variant not in variants:
                 raise ParamsError(f"{key}.variant' = {run.variant!r} is not a defined variant; choose one of "
                                   f"{sorted(variants)}.")
-            if run.dataset not in dag.train_datasets:
-                raise ParamsError(f"{key}.dataset' = {run.dataset!r} is not in dag.train_datasets "
-                                  f"{list(dag.train_datasets)} (it has no day model); add it there or drop the run.")
-            if tag_seed(run.tag) == p.train.seed:
-                raise ParamsError(f"{key}.tag' = {run.tag!r} repeats train.seed = {p.train.seed}: the plain-named "
-                                  f"run (tag '') trains with that seed already; choose another replicate seed.")
-            if name != f"{run.dataset}-{run.variant}{run.tag}":
-                raise ParamsError(f"{key}' must be named '{run.dataset}-{run.variant}{run.tag}' "
-                                  f"(<dataset>-<variant><tag>): Snakemake derives its stage names and paths from "
-                                  f"those, DVC from the name.")
+            _check_entry(p, key, run, name, f"{run.dataset}-{run.variant}{run.tag}", "<dataset>-<variant><tag>")
     names = [*p.train_sa.variants, *p.train_ra.variants, "day"]
     shared = sorted({n for n in names if names.count(n) > 1})
     if shared:
@@ -767,12 +778,23 @@ def _check_runs(p: Params) -> None:
                           f"models/<dataset>/<name>; rename them in train_sa.variants / train_ra.variants.")
 
 
+def _check_day_runs(p: Params) -> None:
+    """Day-model trainings as the other run tables, plus one plain day model per trained dataset."""
+    for name, run in p.dag.day_runs.items():
+        _check_entry(p, f"params key 'dag.day_runs.{name}", run, name, f"{run.dataset}{run.tag}", "<dataset><tag>")
+    plain = {r.dataset for r in p.dag.day_runs.values() if not r.tag}
+    lacking = [ds for ds in p.dag.train_datasets if ds not in plain]
+    if lacking:
+        raise ParamsError(f"params key 'dag.day_runs' lacks the day model of {lacking} (every dataset of "
+                          f"dag.train_datasets has one): add e.g. '{lacking[0]}: {{dataset: {lacking[0]}, tag: \"\"}}'.")
+
+
 def _check_evals(p: Params) -> None:
     """Each evaluation reads a trained run and is named <test>-<models>-<run>-<frames><tag>, as both runners
     need."""
     dag = p.dag
     trained = {(r.dataset, r.variant, r.tag) for r in (*dag.sa_runs.values(), *dag.ra_runs.values())}
-    trained |= {(ds, "day", "") for ds in dag.train_datasets}
+    trained |= {(r.dataset, "day", r.tag) for r in dag.day_runs.values()}
     for name, ev in dag.evals.items():
         key = f"params key 'dag.evals.{name}"
         if ev.test not in dag.datasets:
@@ -781,8 +803,7 @@ def _check_evals(p: Params) -> None:
             runs = sorted(f"{r}{t}" for ds, r, t in trained if ds == ev.models)
             tagged = f" with tag {ev.tag!r}" if ev.tag else ""
             raise ParamsError(f"{key}.run' = {ev.run!r}{tagged} is not a trained run on {ev.models!r}; choose one "
-                              f"of {runs} (run + tag, from dag.sa_runs / dag.ra_runs, or day with tag '' for a "
-                              f"dataset of dag.train_datasets).")
+                              f"of {runs} (run + tag, from dag.day_runs / dag.sa_runs / dag.ra_runs).")
         canonical = f"{ev.test}-{ev.models}-{ev.run}-{ev.frames}{ev.tag}"
         if name != canonical:
             raise ParamsError(f"{key}' must be named '{canonical}' (<test>-<models>-<run>-<frames><tag>): "
@@ -862,6 +883,7 @@ def imagenet_missing(path: str | Path, num_layers: int) -> str:
 def _cross_checks(p: Params) -> None:
     _check_datasets(p)
     _check_runs(p)
+    _check_day_runs(p)
     _check_evals(p)
     _check_adaptation(p)
     _check_init(p.model)
@@ -872,7 +894,7 @@ def _cross_checks(p: Params) -> None:
 
 
 # Run tables a profile replaces whole: merging them key by key could only ever add runs, never drop one.
-REPLACED_WHOLE = frozenset({"dag.sa_runs", "dag.ra_runs", "dag.evals", "dag.baselines"})
+REPLACED_WHOLE = frozenset({"dag.sa_runs", "dag.ra_runs", "dag.day_runs", "dag.evals", "dag.baselines"})
 
 
 def merges_recursively(path: str, new: Any, old: Any) -> bool:

@@ -2,9 +2,11 @@
 
 A replicate of the run ``<ds>-<variant>`` at seed ``s`` is the entry ``<ds>-<variant>-s<s>: {dataset, variant,
 tag: -s<s>}`` of ``dag.sa_runs`` / ``dag.ra_runs`` (folder ``models/<ds>/<variant>-s<s>``), and each
-plain evaluation of that run gets a copy with ``tag: -s<s>`` (metrics file ``...-<frames>-s<s>.json``). The
-day model and the prior are shared by every seed. DVC expands one `foreach` per stage kind over these tables;
-it has no way to form "plain runs and their seed product" from a seed list by itself, so
+plain evaluation of that run gets a copy with ``tag: -s<s>`` (metrics file ``...-<frames>-s<s>.json``). Every
+chain starts from the one day model and prior: a replicate of the day model (run name ``<ds>-day``), the entry
+``<ds>-s<s>: {dataset, tag}`` of ``dag.day_runs`` beside the plain ``<ds>: {dataset, tag: ""}``, is a
+comparator only (``models/<ds>/day-s<s>``), whose evaluations give the day-model rows their training noise.
+DVC expands one `foreach` per stage kind over these tables; it has no way to form "plain runs and their seed product" from a seed list by itself, so
 `syn2real params seeds 2 3` writes the entries (``with_seeds``) instead of a runner deriving them.
 """
 
@@ -13,7 +15,8 @@ from __future__ import annotations
 from typing import Any, Iterable, Mapping, Sequence
 
 RUN_TABLES = ("sa_runs", "ra_runs")
-TABLES = (*RUN_TABLES, "evals")
+TABLES = ("day_runs", *RUN_TABLES, "evals")
+DAY = "day"
 Tables = dict[str, dict[str, dict[str, Any]]]
 
 
@@ -21,20 +24,32 @@ def seed_tag(seed: int) -> str:
     return f"-s{seed}"
 
 
+def day_run(dataset: str) -> str:
+    """The run name of a dataset's day model in `--runs` (its table key is the dataset itself)."""
+    return f"{dataset}-{DAY}"
+
+
 def replicated_runs(dag: Mapping[str, Any]) -> list[str]:
-    """Names of the plain runs (``<ds>-<variant>``) that have at least one seed replicate, in table order."""
+    """Names of the plain runs (``<ds>-day``, ``<ds>-<variant>``) that have at least one seed replicate, in
+    table order."""
     found = {f"{r['dataset']}-{r['variant']}" for t in RUN_TABLES for r in dag[t].values() if r["tag"]}
-    return [name for t in RUN_TABLES for name, r in dag[t].items() if not r["tag"] and name in found]
+    found |= {day_run(r["dataset"]) for r in dag["day_runs"].values() if r["tag"]}
+    return [name for name in plain_runs(dag) if name in found]
+
+
+def plain_runs(dag: Mapping[str, Any]) -> list[str]:
+    """Every run a replicate can be made of, in table order: the day models, the plain SA and RA runs."""
+    days = [day_run(r["dataset"]) for r in dag["day_runs"].values() if not r["tag"]]
+    return [*days, *(n for t in RUN_TABLES for n, r in dag[t].items() if not r["tag"])]
 
 
 def _with_init(dag: Mapping[str, Any], runs: Iterable[str], init_from: str) -> list[str]:
     """`runs` plus the SA run each replicated RA run starts from (train_ra.init_from on its dataset)."""
-    wanted = list(dict.fromkeys(runs))
-    unknown = [n for n in wanted if not any(n in dag[t] and not dag[t][n]["tag"] for t in RUN_TABLES)]
+    wanted, plain = list(dict.fromkeys(runs)), plain_runs(dag)
+    unknown = [n for n in wanted if n not in plain]
     if unknown:
-        plain = [n for t in RUN_TABLES for n, r in dag[t].items() if not r["tag"]]
-        raise ValueError(f"--runs names {unknown}, which are not plain runs of dag.sa_runs / dag.ra_runs; "
-                         f"choose from {plain}.")
+        raise ValueError(f"--runs names {unknown}, which are neither day models (<dataset>-day) nor plain runs "
+                         f"of dag.sa_runs / dag.ra_runs; choose from {plain}.")
     starts = [f"{dag['ra_runs'][n]['dataset']}-{init_from}" for n in wanted if n in dag["ra_runs"]]
     return list(dict.fromkeys([*starts, *wanted]))
 
@@ -44,15 +59,17 @@ def with_seeds(dag: Mapping[str, Any], seeds: Sequence[int], runs: Iterable[str]
     start from) and every other replicate dropped; plain entries stay as they are, replicates follow them.
 
     Args:
-        dag: the raw ``dag`` section (``sa_runs``, ``ra_runs``, ``evals``: name -> entry).
+        dag: the raw ``dag`` section (``day_runs``, ``sa_runs``, ``ra_runs``, ``evals``: name -> entry).
         seeds: replicate seeds; empty drops every replicate.
-        runs: plain run names (``<ds>-<variant>``) to replicate.
+        runs: plain run names (``<ds>-day``, ``<ds>-<variant>``) to replicate.
         init_from: ``train_ra.init_from``.
     """
     chosen = _with_init(dag, runs, init_from)
     out: Tables = {t: {n: dict(e) for n, e in dag[t].items() if not e["tag"]} for t in TABLES}
+    days = [r["dataset"] for r in dag["day_runs"].values() if not r["tag"] and day_run(r["dataset"]) in chosen]
     for seed in seeds:
         tag = seed_tag(seed)
+        out["day_runs"].update({f"{ds}{tag}": {"dataset": ds, "tag": tag} for ds in days})
         for table in RUN_TABLES:
             for name, entry in list(out[table].items()):
                 if name in chosen and not entry["tag"]:
