@@ -144,6 +144,20 @@ def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tm
     assert path.read_text() == original
 
 
+def test_params_seeds_replicates_a_day_model_alone_on_a_profile(tmp_path, repo_root):
+    """On the tiny profile a day-model replicate is one day_runs entry and its evaluations; the chains stay
+    unreplicated."""
+    path = tmp_path / "params.yaml"
+    path.write_text((repo_root / "params.yaml").read_text())
+    params_tool.main(["use", str(repo_root / "params" / "tiny.yaml"), "--params", str(path)])
+    assert params_tool.main(["seeds", "5", "--runs", "nuscenes-day", "--params", str(path)]) == 0
+    dag = validate_all(read_yaml(path))["dag"]
+    assert {n: r.tag for n, r in dag.day_runs.items()} == {"nuscenes": "", "nuscenes-s5": "-s5"}
+    assert sorted(n for n, e in dag.evals.items() if e.tag) == ["nuscenes-nuscenes-day-mono-s5",
+                                                               "nuscenes-nuscenes-day-multi-s5"]
+    assert replicate_seeds(dag) == (5,) and not [n for n, r in (*dag.sa_runs.items(), *dag.ra_runs.items()) if r.tag]
+
+
 def test_deep_merge_replaces_run_tables_but_merges_sections():
     base = {"dag": {"evals": {"a": 1, "b": 2}, "datasets": ["x"]}, "train": {"lr": 1, "seed": 2}}
     merged = deep_merge(base, {"dag": {"evals": {"c": 3}}, "train": {"lr": 5}})

@@ -6,8 +6,9 @@ plain evaluation of that run gets a copy with ``tag: -s<s>`` (metrics file ``...
 chain starts from the one day model and prior: a replicate of the day model (run name ``<ds>-day``), the entry
 ``<ds>-s<s>: {dataset, tag}`` of ``dag.day_runs`` beside the plain ``<ds>: {dataset, tag: ""}``, is a
 comparator only (``models/<ds>/day-s<s>``), whose evaluations give the day-model rows their training noise.
-DVC expands one `foreach` per stage kind over these tables; it has no way to form "plain runs and their seed product" from a seed list by itself, so
-`syn2real params seeds 2 3` writes the entries (``with_seeds``) instead of a runner deriving them.
+DVC expands one `foreach` per stage kind over these tables; it has no way to form "plain runs and their seed
+product" from a seed list by itself, so `syn2real params seeds 2 3` writes the entries (``with_seeds``) instead
+of a runner deriving them.
 """
 
 from __future__ import annotations
