@@ -67,10 +67,6 @@ def rewrite_tables(text: str, section: str, tables: Mapping[str, Mapping[str, An
         node = doc[section][name]
         for key in [k for k in node if k not in entries]:
             del node[key]
-        if not entries:
-            node.fa.set_flow_style()   # an emptied table reads back as {}, not as null
-        elif node.fa.flow_style():
-            node.fa.set_block_style()  # a table filled from {}: one line per entry, as the others
         for key, entry in entries.items():
             if key not in node:
                 node[key] = CommentedMap(entry)
