@@ -70,15 +70,19 @@ dag:
   # dataset of train_datasets (one each), models/<ds>/day, which every SA / RA chain above starts from; tag
   # "-s<seed>": a replicate, models/<ds>/day-s<seed>, a comparator only, whose evaluations give the day-model
   # rows of the tables and claims.md the day model's own training noise (one training leaves it out of the
-  # interval). Default: seeds 2-4 of the nuScenes-like day model (the "vs the day model" claims of Tables 1 and
-  # 3; ~15 min each on a 2-core CPU); the RobotCar-like one (Table 2) is trained once, for the budget:
-  # `syn2real params seeds 2 3 4 --runs robotcar-day <the runs replicated now>` adds it.
+  # interval). Default: seeds 2-4 of both day models, the seeds of the chains they are judged against: the
+  # nuScenes-like one for the "vs the day model" claims of Tables 1 and 3 (~15 min each on a 2-core CPU), the
+  # RobotCar-like one for Table 2's (~9 min each). `syn2real params seeds 2 3 4 --runs <ds>-day <the runs
+  # replicated now>` writes such entries.
   day_runs:
     nuscenes: {dataset: nuscenes, tag: ""}
     robotcar: {dataset: robotcar, tag: ""}
     nuscenes-s2: {dataset: nuscenes, tag: -s2}
+    robotcar-s2: {dataset: robotcar, tag: -s2}
     nuscenes-s3: {dataset: nuscenes, tag: -s3}
+    robotcar-s3: {dataset: robotcar, tag: -s3}
     nuscenes-s4: {dataset: nuscenes, tag: -s4}
+    robotcar-s4: {dataset: robotcar, tag: -s4}
   # The evaluation split of each dataset. The reference predictors (stage baselines: a constant depth, the
   # train split's median GT, and the untrained network, so "it learned" is a measured statement) are evaluated
   # on it.
@@ -119,6 +123,8 @@ dag:
     nuscenes-nuscenes-ra-full-single-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s2}
     nuscenes-nuscenes-ra-full-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s2}
     nuscenes-nuscenes-ra-gan-multi-s2: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: -s2}
+    robotcar-robotcar-day-mono-s2: {test: robotcar, split: test, models: robotcar, run: day, frames: mono, tag: -s2}
+    robotcar-robotcar-day-single-s2: {test: robotcar, split: test, models: robotcar, run: day, frames: single, tag: -s2}
     robotcar-robotcar-sa-ld-single-s2: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s2}
     robotcar-robotcar-sa-cv-single-s2: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s2}
     robotcar-robotcar-ra-full-single-s2: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s2}
@@ -137,6 +143,8 @@ dag:
     nuscenes-nuscenes-ra-full-single-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s3}
     nuscenes-nuscenes-ra-full-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s3}
     nuscenes-nuscenes-ra-gan-multi-s3: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: -s3}
+    robotcar-robotcar-day-mono-s3: {test: robotcar, split: test, models: robotcar, run: day, frames: mono, tag: -s3}
+    robotcar-robotcar-day-single-s3: {test: robotcar, split: test, models: robotcar, run: day, frames: single, tag: -s3}
     robotcar-robotcar-sa-ld-single-s3: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s3}
     robotcar-robotcar-sa-cv-single-s3: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s3}
     robotcar-robotcar-ra-full-single-s3: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s3}
@@ -155,6 +163,8 @@ dag:
     nuscenes-nuscenes-ra-full-single-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: single, tag: -s4}
     nuscenes-nuscenes-ra-full-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-full, frames: multi, tag: -s4}
     nuscenes-nuscenes-ra-gan-multi-s4: {test: nuscenes, split: test, models: nuscenes, run: ra-gan, frames: multi, tag: -s4}
+    robotcar-robotcar-day-mono-s4: {test: robotcar, split: test, models: robotcar, run: day, frames: mono, tag: -s4}
+    robotcar-robotcar-day-single-s4: {test: robotcar, split: test, models: robotcar, run: day, frames: single, tag: -s4}
     robotcar-robotcar-sa-ld-single-s4: {test: robotcar, split: test, models: robotcar, run: sa-ld, frames: single, tag: -s4}
     robotcar-robotcar-sa-cv-single-s4: {test: robotcar, split: test, models: robotcar, run: sa-cv, frames: single, tag: -s4}
     robotcar-robotcar-ra-full-single-s4: {test: robotcar, split: test, models: robotcar, run: ra-full, frames: single, tag: -s4}

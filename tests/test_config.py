@@ -112,6 +112,9 @@ def test_replicate_seeds_are_read_from_the_run_tables(raw):
     assert {n for n, r in shipped.sa_runs.items() if r.tag} == {
         f"{ds}-{v}-s{s}" for s in (2, 3, 4) for ds, v in (("nuscenes", "sa-ld"), ("nuscenes", "sa-feat"),
                                                       ("nuscenes", "sa-cv"), ("robotcar", "sa-ld"), ("robotcar", "sa-cv"))}
+    # the day models every chain is judged against carry the chains' seeds too (no claim rests on one training)
+    assert {n for n, r in shipped.day_runs.items() if r.tag} == {f"{ds}-s{s}" for s in (2, 3, 4)
+                                                                 for ds in ("nuscenes", "robotcar")}
 
 
 def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tmp_path, repo_root, capsys):
@@ -137,7 +140,7 @@ def test_params_seeds_adds_and_drops_replicates_and_round_trips_byte_for_byte(tm
     with pytest.raises(ParamsError, match="nor plain runs"):
         params_tool.main(["seeds", "2", "--runs", "nuscenes-ra-xx", "--params", str(path)])
     assert path.read_text() == before  # a refused request changes nothing
-    shipped_runs = ["nuscenes-day", *(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "ra-plain", "ra-cr", "ra-full", "ra-gan")),
+    shipped_runs = ["nuscenes-day", "robotcar-day", *(f"nuscenes-{v}" for v in ("sa-ld", "sa-feat", "ra-plain", "ra-cr", "ra-full", "ra-gan")),
                     "robotcar-sa-ld", "robotcar-ra-full"]
     params_tool.main(["seeds", "--params", str(path)])  # entries kept stay in place: from none, the shipped order
     params_tool.main(["seeds", "2", "3", "4", "--runs", *shipped_runs, "--params", str(path)])

@@ -117,6 +117,16 @@ def test_each_stage_kind_is_one_dvc_yaml_entry_for_every_seed():
                                                                             "evaluate"}
 
 
+def test_the_committed_lock_records_only_stages_of_the_default_dag():
+    """A lock entry no stage of dvc.yaml makes (a renamed or removed stage: DVC never prunes one) would be
+    counted as a run stage and its hashes read as results of this DAG."""
+    import yaml
+
+    stages = dag.resolve(dag.load_dvc_yaml(REPO), read_yaml(REPO / "params.yaml"))
+    locked = yaml.safe_load((REPO / "dvc.lock").read_text())["stages"]
+    assert not sorted(set(locked) - set(stages)), "dvc.lock holds stages dvc.yaml no longer has"
+
+
 def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):
     """`--config` / `--configfile` values are handed to the stages (they read params.yaml otherwise)."""
     import yaml
