@@ -124,7 +124,8 @@ def test_the_committed_lock_records_only_stages_of_the_default_dag():
 
     stages = dag.resolve(dag.load_dvc_yaml(REPO), read_yaml(REPO / "params.yaml"))
     locked = yaml.safe_load((REPO / "dvc.lock").read_text())["stages"]
-    assert not sorted(set(locked) - set(stages)), "dvc.lock holds stages dvc.yaml no longer has"
+    orphans = sorted(set(locked) - set(stages))
+    assert not orphans, f"dvc.lock holds stages dvc.yaml no longer has: {orphans}"
 
 
 def test_snakemake_overrides_reach_the_stage_commands(tmp_path, monkeypatch):
