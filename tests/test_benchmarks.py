@@ -7,9 +7,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
+import bench_activation  # noqa: E402
 import bench_train  # noqa: E402
 import bench_wait_policy  # noqa: E402
 import pytest  # noqa: E402
+import torch  # noqa: E402
 from common import child_env  # noqa: E402
 
 
@@ -88,3 +90,22 @@ def test_rerun_cost_of_beta_counts_the_reweighting_run_its_evaluation_and_the_ta
     assert rerun_cost.cost_row("train_ra.epochs=2", params, (upstream, tracked, outs), times)[3] == 2
     with pytest.raises(SystemExit, match="not a key"):
         rerun_cost.assign(params, "train_ra.betta=2")
+
+
+def test_exp_elu_is_torchs_elu_in_value_and_gradient():
+    """The benchmarked candidate computes the same function: values within fp32 rounding of exp(x) - 1, and the
+    gradient ELU(inplace=True) backpropagates (1 for x > 0, exp(x) below), checked by hand at x = -1, 0, 2."""
+    x = torch.linspace(-12, 6, 4001, dtype=torch.float64).to(torch.float32).requires_grad_()
+    ref = torch.nn.functional.elu(x)
+    y = bench_activation.exp_elu(x)
+    assert torch.allclose(y, ref, rtol=0, atol=2e-7)
+    (g,) = torch.autograd.grad(y.sum(), x)
+    (g_ref,) = torch.autograd.grad(ref.sum(), x)
+    assert torch.allclose(g, g_ref, rtol=0, atol=2e-7)
+    x3 = torch.tensor([-1.0, 0.0, 2.0], requires_grad=True)
+    y3 = bench_activation.exp_elu(x3)
+    y3.backward(torch.ones(3))
+    assert torch.allclose(y3, torch.tensor([torch.e ** -1 - 1, 0.0, 2.0]), atol=1e-7)
+    assert torch.allclose(x3.grad, torch.tensor([torch.e ** -1, 1.0, 1.0]), atol=1e-7)
+    patched = bench_activation.with_elu(True, lambda: torch.nn.ELU.forward is not bench_activation.TORCH_ELU)()
+    assert patched and torch.nn.ELU.forward is bench_activation.TORCH_ELU  # swapped inside, restored after
