@@ -102,8 +102,9 @@ def eval_row(repeats: int) -> list[object]:
     model = build_model(params["model"], 64, 192, with_mono=True).eval().to(memory_format=torch.channels_last)
     batches = [make_batch(32, 64, 192)]
     protocol = EvalProtocol("md4all", 0.1, 80.0, 80.0)
-    elu, fast = pair(lambda: run_evaluation(model, batches, "multi", protocol, device=torch.device("cpu"),
-                                                      precision=precision), repeats)
+    evaluate = lambda: run_evaluation(model, batches, "multi", protocol, device=torch.device("cpu"),  # noqa: E731
+                                      precision=precision)
+    elu, fast = pair(evaluate, repeats)
     return ["eval", "multi-frame, batch 32", precision, elu, fast]
 
 
