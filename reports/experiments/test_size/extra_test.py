@@ -1,4 +1,4 @@
-"""Experiment driver (not part of the project): more nuScenes-like night and rain test scenes.
+"""Experiment driver (not part of the project): more test scenes of an embedded preset.
 
 The claims table (reports/tables/claims.md) leaves most night / rain rows unresolved with "never at 13 scenes":
 the test split's 13 scenes per adverse condition bound the interval, whatever the seeds. This renders fresh
@@ -8,6 +8,7 @@ oracle calibrated on is reused), writes a test-only index of them, and later mer
 the models evaluated on them into a copy of the run's metrics folder.
 
     python extra_test.py render --out $EXP/extra --night 40 --rain 40 --first 1000
+    python extra_test.py render --preset robotcar --out $EXP/extra_robotcar --day 36 --night 36 --rain 0
     python extra_test.py merge --metrics reports/metrics --extra $EXP/metrics --out $EXP/metrics_ext
     python extra_test.py claims --metrics $EXP/metrics_ext --models models --out $EXP/claims_ext
 
@@ -28,43 +29,45 @@ from syn2real.world.dataset import _render_scene, _write_csv, _write_frame, _wri
 from syn2real.world.generator import ORACLE_FRAMES_PER_SCENE, plan_scene
 from syn2real.world.textures import NoiseBank
 
-NAME = "nuscenes"
+CONDITIONS = ("day", "night", "rain", "fog")
 INDEX_OFFSET = 100_000  # extra images' `index` in merged tables: disjoint from the test split's 0..N-1
 
 
 def render(args: argparse.Namespace) -> None:
-    params = load_params(args.params)
+    params, name = load_params(args.params), args.preset
     world = params["world"]
-    preset = world.presets[NAME]
+    preset = world.presets[name]
+    counts = {c: getattr(args, c) for c in CONDITIONS if getattr(args, c)}
+    assert set(counts) <= set(preset.conditions), f"preset {name} renders only {sorted(preset.conditions)}"
     oracle_scenes = -(-world.oracle_frames // ORACLE_FRAMES_PER_SCENE)
     assert args.first >= preset.scenes + oracle_scenes, "extra scenes must not reuse a split or oracle scene"
-    physics = physics_table(merge_physics(world.physics, preset.physics, f"world.presets.{NAME}.physics"))
+    physics = physics_table(merge_physics(world.physics, preset.physics, f"world.presets.{name}.physics"))
     noise = NoiseBank(world.seed)
-    conditions = ["night"] * args.night + ["rain"] * args.rain
-    plans = [plan_scene(NAME, preset, world.seed, world.fps, noise, args.first + k, c, physics)
+    conditions = [c for c, n in counts.items() for _ in range(n)]
+    plans = [plan_scene(name, preset, world.seed, world.fps, noise, args.first + k, c, physics)
              for k, c in enumerate(conditions)]
     raw = args.out / "raw"
     raw.mkdir(parents=True, exist_ok=True)
     bar = tqdm(total=len(plans) * preset.frames_per_scene, desc="extra scenes", unit="frame", mininterval=5.0)
-    jobs = [(p, world.seed, NAME, preset.lidar_beams) for p in plans]
+    jobs = [(p, world.seed, name, preset.lidar_beams) for p in plans]
     rows = _write_rendered(raw, _render_scene, jobs, args.workers, _write_frame, bar)
     bar.close()
     _write_csv(raw / "frames.csv", rows)
     frames = pd.read_csv(raw / "frames.csv", dtype={"scene": str, "condition": str})
-    test = index_lib.build_samples(frames, index_lib.GT_COLUMN[NAME])  # md4all: no static-frame rule on test
+    test = index_lib.build_samples(frames, index_lib.GT_COLUMN[name])  # md4all: no static-frame rule on test
     index = args.out / "index"
     index.mkdir(exist_ok=True)
     for split in ("train", "val"):
         test.iloc[:0].to_csv(index / f"{split}.csv", index=False)
     test.to_csv(index / "test.csv", index=False)
-    counts = test.groupby("condition").size().to_dict()
-    (index / "meta.json").write_text(json.dumps({"dataset": NAME, "source": "procedural", "root": str(raw.resolve()),
-                                                 "gt_scale": 256.0, "counts": {"test": counts}}, indent=2) + "\n")
-    print(f"{len(plans)} scenes ({args.night} night, {args.rain} rain), test samples {counts} -> {index}")
+    samples = test.groupby("condition").size().to_dict()
+    (index / "meta.json").write_text(json.dumps({"dataset": name, "source": "procedural", "root": str(raw.resolve()),
+                                                 "gt_scale": 256.0, "counts": {"test": samples}}, indent=2) + "\n")
+    print(f"{len(plans)} {name} scenes {counts}, test samples {samples} -> {index}")
 
 
 def merge(args: argparse.Namespace) -> None:
-    """Copy of `--metrics` in which every nuScenes per-image table that `--extra` also has gets the extra rows."""
+    """Copy of `--metrics` in which every per-image table that `--extra` also has gets the extra rows."""
     for test_dir in sorted(p for p in args.metrics.iterdir() if p.is_dir()):
         out_dir = args.out / test_dir.name
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -128,8 +131,11 @@ def main() -> None:
     sub = parser.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render")
     r.add_argument("--out", type=Path, required=True)
+    r.add_argument("--preset", default="nuscenes", help="a key of world.presets")
+    r.add_argument("--day", type=int, default=0)
     r.add_argument("--night", type=int, default=40)
     r.add_argument("--rain", type=int, default=40)
+    r.add_argument("--fog", type=int, default=0)
     r.add_argument("--first", type=int, default=1000)
     r.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
     r.add_argument("--params", default="params.yaml")
