@@ -12,9 +12,9 @@ tools=$(cd "$(dirname "$0")/../test_size" && pwd)
 export DVC_NO_ANALYTICS=1
 cd "$RUN"
 [ -f "$EXP/extra_robotcar/index/test.csv" ] || python "$tools/extra_test.py" render --preset robotcar \
-    --out "$EXP/extra_robotcar" --day "$RC" --night "$RC" --rain 0
+    --out "$EXP/extra_robotcar" --day "$RC" --night "$RC"
 [ -f "$EXP/extra_drivingstereo/index/test.csv" ] || python "$tools/extra_test.py" render --preset drivingstereo \
-    --out "$EXP/extra_drivingstereo" --rain "$DS" --fog "$DS" --night 0
+    --out "$EXP/extra_drivingstereo" --rain "$DS" --fog "$DS"
 for test in robotcar drivingstereo; do
   mkdir -p "$EXP/metrics/$test"
   for tsv in reports/metrics/"$test"/*-{day,sa-ld,ra-full}-single*.tsv; do

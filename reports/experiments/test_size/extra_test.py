@@ -8,7 +8,7 @@ oracle calibrated on is reused), writes a test-only index of them, and later mer
 the models evaluated on them into a copy of the run's metrics folder.
 
     python extra_test.py render --out $EXP/extra --night 40 --rain 40 --first 1000
-    python extra_test.py render --preset robotcar --out $EXP/extra_robotcar --day 36 --night 36 --rain 0
+    python extra_test.py render --preset robotcar --out $EXP/extra_robotcar --day 36 --night 36
     python extra_test.py merge --metrics reports/metrics --extra $EXP/metrics --out $EXP/metrics_ext
     python extra_test.py claims --metrics $EXP/metrics_ext --models models --out $EXP/claims_ext
 
@@ -38,6 +38,7 @@ def render(args: argparse.Namespace) -> None:
     world = params["world"]
     preset = world.presets[name]
     counts = {c: getattr(args, c) for c in CONDITIONS if getattr(args, c)}
+    assert counts, "name at least one condition's scene count (--day / --night / --rain / --fog)"
     assert set(counts) <= set(preset.conditions), f"preset {name} renders only {sorted(preset.conditions)}"
     oracle_scenes = -(-world.oracle_frames // ORACLE_FRAMES_PER_SCENE)
     assert args.first >= preset.scenes + oracle_scenes, "extra scenes must not reuse a split or oracle scene"
@@ -133,8 +134,8 @@ def main() -> None:
     r.add_argument("--out", type=Path, required=True)
     r.add_argument("--preset", default="nuscenes", help="a key of world.presets")
     r.add_argument("--day", type=int, default=0)
-    r.add_argument("--night", type=int, default=40)
-    r.add_argument("--rain", type=int, default=40)
+    r.add_argument("--night", type=int, default=0)
+    r.add_argument("--rain", type=int, default=0)
     r.add_argument("--fog", type=int, default=0)
     r.add_argument("--first", type=int, default=1000)
     r.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
